@@ -13,6 +13,11 @@ option(RIGIDSWEEP_WITH_GMSH "Build the optional outline-meshing module (Gmsh SDK
 option(RIGIDSWEEP_BUILD_TESTS "Build the tests" ON)
 option(RIGIDSWEEP_BUILD_BENCH "Build the benchmarks" ON)
 option(RIGIDSWEEP_WITH_CGAL "Build the CGAL comparison benchmark (GPL, bench/ only)" ON)
+option(RIGIDSWEEP_FUZZ "Build the libFuzzer targets (clang; docs/FUZZING.md)" OFF)
+# On unless pybind11 or the interpreter's headers are missing (python/CMakeLists.txt then says so).
+option(RIGIDSWEEP_WITH_PYTHON "Build the Python module for RIGIDSWEEP_PYTHON (pybind11; docs/PYTHON.md)" ON)
+# Debian's python3-numpy / python3-gmsh / python3-meshio live under /usr/bin/python3, not a pyenv one.
+set(RIGIDSWEEP_PYTHON /usr/bin/python3 CACHE FILEPATH "Python for the module and the Python tests")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
@@ -45,8 +50,19 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/src/io/exodus.cmake)  # optional .exo output
 rigidsweep_floor(quality DEPS rigidsweep_mesh)
 rigidsweep_floor(deform DEPS rigidsweep_quality rigidsweep_mesh)
 target_link_libraries(rigidsweep_deform PRIVATE Cholmod::Cholmod Threads::Threads)
+# The local steps split their element loops over threads (src/deform/parallel.hpp); without
+# OpenMP the pragmas are ignored and the loops run serially, with the same results.
+find_package(OpenMP COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(rigidsweep_deform PUBLIC OpenMP::OpenMP_CXX)
+endif()
 # Complex products without the C99 NaN/Inf recovery calls (__muldc3): the inputs are finite.
-target_compile_options(rigidsweep_deform PRIVATE -fcx-limited-range)
+# GCC only (clang 14 has no such flag; there the products stay exact, just slower).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-fcx-limited-range RIGIDSWEEP_HAVE_CX_LIMITED_RANGE)
+if(RIGIDSWEEP_HAVE_CX_LIMITED_RANGE)
+  target_compile_options(rigidsweep_deform PRIVATE -fcx-limited-range)
+endif()
 rigidsweep_floor(sweep DEPS rigidsweep_deform rigidsweep_quality rigidsweep_mesh)
 add_library(rigidsweep INTERFACE)
 add_library(rigidsweep::rigidsweep ALIAS rigidsweep)
@@ -80,6 +96,10 @@ endif()
 
 # ---- command-line tool ------------------------------------------------------------------------
 add_subdirectory(apps)
+# ---- Python module (before tests/, whose python/ folder checks for its target) ---------------
+if(RIGIDSWEEP_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(RIGIDSWEEP_BUILD_TESTS)
   enable_testing()
@@ -87,4 +107,9 @@ if(RIGIDSWEEP_BUILD_TESTS)
 endif()
 if(RIGIDSWEEP_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+# libFuzzer targets with RIGIDSWEEP_FUZZ; with the tests alone, their replay of the committed
+# corpus and fuzz/regressions/ (docs/FUZZING.md).
+if(RIGIDSWEEP_FUZZ OR RIGIDSWEEP_BUILD_TESTS)
+  add_subdirectory(fuzz)
 endif()

@@ -99,6 +99,32 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
   fmt::print("  wrote         {}{}\n", a.output, a.report.empty() ? "" : ", " + a.report);
 }
 
+/// Rethrows the library exception being handled with "FILE: " in front, keeping its type (and
+/// so its exit code): a stage's message names the element, the file is the spec.
+[[noreturn]] void rethrow_naming(const std::string& file) {
+  const auto named = [&](const char* what) {
+    const std::string_view w(what);
+    return w.substr(0, file.size() + 1) == file + ":" ? std::string(w) : file + ": " + std::string(w);
+  };
+  try {
+    throw;
+  } catch (const ParseError&) {
+    throw;  // already FILE:LINE
+  } catch (const InvalidMeshError& e) {
+    throw InvalidMeshError(named(e.what()), e.element(), e.vertex());
+  } catch (const HandleError& e) {
+    throw HandleError(named(e.what()));
+  } catch (const InvalidInputError& e) {
+    throw InvalidInputError(named(e.what()));
+  } catch (const SolverError& e) {
+    throw SolverError(named(e.what()));
+  } catch (const NoValidResultError& e) {
+    throw NoValidResultError(named(e.what()), e.element());
+  } catch (const IoError& e) {
+    throw IoError(named(e.what()));
+  }
+}
+
 void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   // ---- what can be checked before reading anything ---------------------------------------------
   const fs::path spec_path(a.spec), out_path(a.output);
@@ -144,12 +170,12 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   Sweeper sweeper(spec, options);
   // An interrupted deformer or untangler leaves an unfinished stage, which may then fail: report
   // the interruption, not the failure.
-  auto stage = [](auto&& f) {
+  auto stage = [&a](auto&& f) {
     try {
       f();
     } catch (const Error&) {
       throw_if_interrupted();
-      throw;
+      rethrow_naming(a.spec);
     }
     throw_if_interrupted();
   };
@@ -170,7 +196,7 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   MeshWriteOptions write_options;
   write_options.msh_version = a.msh_version;
   write_options.binary = a.binary;
-  write_hex_mesh(staged.stage(out_path), result.mesh, write_options);
+  staged.write(out_path, [&](const fs::path& p) { write_hex_mesh(p, result.mesh, write_options); });
   double write_seconds = write_clock.seconds();
   if (!a.report.empty()) {
     SweepReportContext context;
@@ -180,7 +206,7 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
     context.read_seconds = read_seconds;
     context.write_seconds = write_seconds;
     context.quality = &quality;
-    write_sweep_report(staged.stage(a.report), spec, result, context);
+    staged.write(a.report, [&](const fs::path& p) { write_sweep_report(p, spec, result, context); });
   }
   throw_if_interrupted();
   staged.commit_all();
@@ -208,7 +234,7 @@ void add_sweep_command(CLI::App& app) {
   sub->add_option("--report", args->report, "Write a JSON report (corners, stages, quality, times)")
       ->type_name("FILE");
   const auto group = "Overrides of the spec";
-  sub->add_option("--projection", args->projection, "paper | arap | affine | laplace")->group(group);
+  sub->add_option("--projection", args->projection, "paper | arap | affine | laplace | siiv | igarashi")->group(group);
   sub->add_option("--layers-method", args->layers_method, "auto | linear | affine_blend | deform")
       ->group(group);
   sub->add_option("--layers", args->layers, "Number of layers (uniform)")->group(group);

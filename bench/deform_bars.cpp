@@ -9,6 +9,8 @@
 #include <rigidsweep/mesh/triangulate.hpp>
 #include <sys/resource.h>
 
+#include "bar_case.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -19,28 +21,8 @@ using namespace rigidsweep;
 
 namespace {
 
-PolyMesh2 bar_with(long n_vertices) {
-  // (nx + 1)(ny + 1) ≈ n with nx = 4 ny.
-  const auto ny = static_cast<Index>(std::max(1.0, std::round((std::sqrt(4.0 * n_vertices) - 1.0) / 4.0)));
-  PolyMesh2 m = split_quads(make_grid(4 * ny, ny, Vec2(0, 0), Vec2(4, 1)), DiagonalRule::alternate);
-  validate_mesh(m);
-  return m;
-}
-
-std::vector<Handle> bend(const PolyMesh2& bar) {
-  const double theta = std::numbers::pi / 2, r = 4.0 / theta;
-  const Vec2 c(0.0, 0.5 + r), end = c + r * Vec2(std::sin(theta), -std::cos(theta));
-  std::vector<Handle> h;
-  for (Index v = 0; v < bar.n_vertices(); ++v) {
-    const Vec2& p = bar.points[static_cast<std::size_t>(v)];
-    if (p.x() < 1e-12) h.push_back({v, p});
-    if (p.x() > 4 - 1e-12) {
-      const Vec2 d = p - Vec2(4, 0.5);
-      h.push_back({v, end + Vec2(-d.y(), d.x())});  // rotated by 90°
-    }
-  }
-  return h;
-}
+using bar_case::bar_with;
+using bar_case::bend;
 
 double peak_rss_mib() {
   rusage u{};

@@ -11,9 +11,12 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <type_traits>
+#include <optional>
 
 #include "complex_math.hpp"
 #include "elastic.hpp"
+#include "igarashi.hpp"
 #include "siiv.hpp"
 
 namespace rigidsweep {
@@ -74,6 +77,11 @@ struct Deformer::Impl {
   std::vector<Index> component;
   Index n_components = 0;
   double diag = 1.0;
+  // Far from the origin every solve would lose |centre| / size of its digits (1e6 away: 5 of
+  // them), so the mesh is moved to the origin inside and every position in or out by `origin`
+  // (docs/RELIABILITY.md, scale invariance). `given` keeps the caller's mesh for rest().
+  Vec2 origin = Vec2::Zero();
+  std::optional<PolyMesh2> given;
 
   std::vector<Index> handles;
   std::vector<Index> handle_slot;  // vertex -> index in handles, or -1
@@ -84,18 +92,33 @@ struct Deformer::Impl {
   Affine2 terms_map, matrix_map;
   SiivTerm siiv;
   ElasticTerm elastic;
+  detail::FacePattern pattern;  // all systems live on it
 
   System main, init;
   std::vector<Eigen::Matrix2d> L;  // local maps per element (rotations or area-preserving)
   std::vector<Complex> S;          // similarities per corner (local/global form)
   std::vector<Vec2> previous;
   int n_factorizations = 0;
+  std::unique_ptr<detail::IgarashiSolver> igarashi;  // Method::igarashi keeps both factors here
   int linear_solves = 0;  // since the current solve() began
   double linear_seconds = 0.0;
 
   Impl(PolyMesh2 mesh, DeformOptions o) : rest(std::move(mesh)), opt(std::move(o)) {
     check_options(opt);
     if (rest.faces.empty()) throw InvalidMeshError("the mesh has no elements");
+    if (!rest.points.empty()) {
+      Vec2 lo = rest.points.front(), hi = lo;
+      for (const Vec2& p : rest.points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      const Vec2 centre = 0.5 * (lo + hi);
+      if (centre.allFinite() && centre.norm() > (hi - lo).norm()) {
+        given = rest;
+        origin = centre;
+        for (Vec2& p : rest.points) p -= origin;  // exact near the centre (Sterbenz)
+      }
+    }
     s_rest.reserve(rest.points.size());
     for (const Vec2& p : rest.points) s_rest.push_back(to_c(p));
     component = vertex_components(rest, n_components);
@@ -117,7 +140,9 @@ struct Deformer::Impl {
     }
   }
   bool iterative() const { return opt.method == Method::paper || opt.method == Method::arap; }
-  Index min_handles_per_component() const { return opt.method == Method::siiv ? 2 : 1; }
+  Index min_handles_per_component() const {
+    return opt.method == Method::siiv || opt.method == Method::igarashi ? 2 : 1;  // similarity-invariant
+  }
 
   void set_handles(std::span<const Index> vertices) {
     std::vector<Index> slot(sz(rest.n_vertices()), -1);
@@ -176,44 +201,75 @@ struct Deformer::Impl {
     terms_built = true;
   }
 
-  void add_uniform_laplacian(std::vector<Eigen::Triplet<Complex>>& t) const {
+  void add_uniform_laplacian(detail::HermitianAccumulator& acc) const {
     std::vector<std::pair<Index, Index>> edges;
     for (const Face& f : rest.faces)
       for (int k = 0; k < f.size(); ++k) edges.emplace_back(std::min(f[k], f.next(k)), std::max(f[k], f.next(k)));
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-    for (auto [i, j] : edges) {
-      t.emplace_back(i, i, 1.0);
-      t.emplace_back(j, j, 1.0);
-      t.emplace_back(i, j, -1.0);
-      t.emplace_back(j, i, -1.0);
+    for (auto [i, j] : edges) acc.add_edge(i, j, 1.0);
+  }
+
+  /// The restriction of a pattern-assembled matrix to the free unknowns, as Eigen's compressed
+  /// lower triangle (free vertices keep their order, so lower stays lower).
+  template <class Scalar>
+  static Eigen::SparseMatrix<Scalar> free_block(const detail::HermitianAccumulator& acc,
+                                                std::span<const Index> free_index, Index nf,
+                                                std::span<const Index> diag_bump, double kappa) {
+    const auto& outer = acc.pattern().outer();
+    const auto& inner = acc.pattern().inner();
+    const auto& val = acc.values();
+    Eigen::SparseMatrix<Scalar> M(nf, nf);
+    std::size_t nnz = 0;
+    for (std::size_t k = 0; k < inner.size(); ++k) nnz += free_index[sz(inner[k])] >= 0 ? 1 : 0;
+    M.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* mo = M.outerIndexPtr();
+    int* mi = M.innerIndexPtr();
+    Scalar* mv = M.valuePtr();
+    std::size_t at = 0;
+    mo[0] = 0;
+    for (Index c = 0, fc = 0; c < static_cast<Index>(free_index.size()); ++c) {
+      if (free_index[sz(c)] < 0) continue;
+      for (int k = outer[sz(c)]; k < outer[sz(c) + 1]; ++k) {
+        const Index fr = free_index[sz(inner[sz(k)])];
+        if (fr < 0) continue;
+        mi[at] = fr;
+        if constexpr (std::is_same_v<Scalar, double>)
+          mv[at] = val[sz(k)].real();
+        else
+          mv[at] = val[sz(k)];
+        ++at;
+      }
+      mo[++fc] = static_cast<int>(at);
     }
+    for (Index v : diag_bump) M.valuePtr()[mo[free_index[sz(v)]]] += kappa;  // diagonal comes first
+    return M;
   }
 
   void build_system(System& sys, SystemKind kind) {
     const Index n = rest.n_vertices();
-    std::vector<Eigen::Triplet<Complex>> t;
+    if (pattern.size() != n) pattern.build(rest);
+    detail::HermitianAccumulator acc(pattern);
     switch (kind) {
       case SystemKind::paper_direct:
-        siiv.add_direct(t, 1.0);
-        elastic.add_laplacian(t, opt.omega);
+        siiv.add_direct(acc, 1.0);
+        elastic.add_laplacian(acc, opt.omega);
         break;
       case SystemKind::paper_local_global:
-        siiv.add_local_global(t, 1.0);
-        elastic.add_laplacian(t, opt.omega);
+        siiv.add_local_global(acc, 1.0);
+        elastic.add_laplacian(acc, opt.omega);
         break;
-      case SystemKind::siiv: siiv.add_direct(t, 1.0); break;
-      case SystemKind::arap: elastic.add_laplacian(t, 1.0); break;
-      case SystemKind::laplace: add_uniform_laplacian(t); break;
+      case SystemKind::siiv: siiv.add_direct(acc, 1.0); break;
+      case SystemKind::arap: elastic.add_laplacian(acc, 1.0); break;
+      case SystemKind::laplace: add_uniform_laplacian(acc); break;
     }
     sys.kind = kind;
     sys.real = kind != SystemKind::paper_direct && kind != SystemKind::siiv;
-    Eigen::SparseMatrix<Complex> A(n, n);
-    A.setFromTriplets(t.begin(), t.end());
-    t.clear();
-    t.shrink_to_fit();
+    const auto& outer = pattern.outer();
+    const auto& inner = pattern.inner();
+    const auto& val = acc.values();
     double diag_sum = 0.0;
-    for (Index i = 0; i < n; ++i) diag_sum += std::abs(A.coeff(i, i));
+    for (Index i = 0; i < n; ++i) diag_sum += std::abs(val[sz(outer[sz(i)])]);
     const double mean_diag = diag_sum / std::max<Index>(n, 1);
 
     const bool hard = opt.constraints == ConstraintMode::hard;
@@ -232,23 +288,19 @@ struct Deformer::Impl {
     }
     const Index nf = static_cast<Index>(sys.free_list.size());
     sys.kappa = hard ? 0.0 : opt.soft_weight * mean_diag;
-    std::vector<Eigen::Triplet<Complex>> ff, fc;
-    ff.reserve(static_cast<std::size_t>(A.nonZeros() / 2 + n));
-    for (Index c = 0; c < n; ++c) {
-      for (Eigen::SparseMatrix<Complex>::InnerIterator it(A, c); it; ++it) {
-        const Index r = static_cast<Index>(it.row());
-        if (free_index[sz(r)] < 0) continue;
-        if (free_index[sz(c)] >= 0) {
-          if (free_index[sz(r)] >= free_index[sz(c)]) ff.emplace_back(free_index[sz(r)], free_index[sz(c)], it.value());
-        } else {
-          fc.emplace_back(free_index[sz(r)], cons_index[sz(c)], it.value());
+    // A_fc from both triangles of the stored lower half: (r, c) and its conjugate (c, r).
+    std::vector<Eigen::Triplet<Complex>> fc;
+    if (hard) {
+      for (Index c = 0; c < n; ++c) {
+        for (int k = outer[sz(c)]; k < outer[sz(c) + 1]; ++k) {
+          const Index r = inner[sz(k)];
+          if (free_index[sz(r)] >= 0 && cons_index[sz(c)] >= 0)
+            fc.emplace_back(free_index[sz(r)], cons_index[sz(c)], val[sz(k)]);
+          else if (free_index[sz(c)] >= 0 && cons_index[sz(r)] >= 0)
+            fc.emplace_back(free_index[sz(c)], cons_index[sz(r)], std::conj(val[sz(k)]));
         }
       }
     }
-    if (!hard)
-      for (Index v : handles) ff.emplace_back(free_index[sz(v)], free_index[sz(v)], sys.kappa);
-    A.resize(0, 0);
-    A.data().squeeze();
     sys.Afc.resize(nf, nc);
     sys.Afc.setFromTriplets(fc.begin(), fc.end());
     sys.b.assign(sz(nf), 0.0);
@@ -257,23 +309,24 @@ struct Deformer::Impl {
       sys.valid = true;
       return;
     }
-    Eigen::SparseMatrix<Complex> Aff(nf, nf);
-    Aff.setFromTriplets(ff.begin(), ff.end());
-    ff.clear();
-    ff.shrink_to_fit();
+    const std::span<const Index> bump = hard ? std::span<const Index>{} : std::span<const Index>(handles);
     try {
-      if (sys.real) {
-        Eigen::SparseMatrix<double> Ar = Aff.real();
-        sys.factor.factorize(Ar);
-      } else {
-        sys.factor.factorize(Aff);
-      }
+      if (sys.real)
+        sys.factor.factorize(free_block<double>(acc, free_index, nf, bump, sys.kappa));
+      else
+        sys.factor.factorize(free_block<Complex>(acc, free_index, nf, bump, sys.kappa));
     } catch (const SolverError& e) {
       const auto col = sys.factor.failed_column();
       const Index v = col >= 0 && col < nf ? sys.free_list[sz(col)] : -1;
-      throw SolverError(fmt::format("{}: the deformation is not determined near vertex {} (component {}); check that "
-                                    "every component has enough handles and that no element is degenerate",
-                                    e.what(), v, v >= 0 ? component[sz(v)] : -1));
+      // With every component holding a handle and valid elements (both checked before), only a
+      // penalty too weak for double precision can leave the system numerically singular.
+      const std::string hint =
+          hard ? std::string("check that every component has enough handles and that no element is degenerate")
+               : fmt::format("soft constraints of weight {:g} are too weak to hold the mesh in double precision: "
+                             "raise the soft weight (default {:g}) or use hard constraints",
+                             opt.soft_weight, DeformOptions{}.soft_weight);
+      throw SolverError(fmt::format("{}: the deformation is not determined near vertex {} (component {}); {}", e.what(),
+                                    v, v >= 0 ? component[sz(v)] : -1, hint));
     }
     ++n_factorizations;
     sys.valid = true;
@@ -371,8 +424,7 @@ struct Deformer::Impl {
     if (!initial.empty() && initial.size() != rest.points.size())
       throw InvalidInputError(fmt::format("the initial guess has {} positions for {} vertices", initial.size(),
                                           rest.points.size()));
-    if (opt.method == Method::igarashi)
-      throw InvalidInputError("method 'igarashi' is not available in this build yet (see issue 4)");
+    if (opt.method == Method::igarashi) return solve_igarashi(targets);
     const auto t0 = Clock::now();
     DeformResult res;
     const Index n = rest.n_vertices();
@@ -449,6 +501,34 @@ struct Deformer::Impl {
     return finish(std::move(res), targets, t0, t1);
   }
 
+  /// Igarashi et al. 2005 (igarashi.hpp): step 1 is the initial guess, step 2 the result. Step 1
+  /// is similarity-invariant, so only an affine reference changes its matrix; step 2 restores the
+  /// size of the reference triangles.
+  DeformResult solve_igarashi(std::span<const Vec2> targets) {
+    const auto t0 = Clock::now();
+    if (!igarashi) igarashi = std::make_unique<detail::IgarashiSolver>(rest);
+    const Affine2 map = reference_map(targets);
+    std::vector<Complex> shape2(s_rest.size());
+    for (std::size_t i = 0; i < s_rest.size(); ++i) shape2[i] = to_c(map(rest.points[i]));
+    const int before = igarashi->factorizations();
+    igarashi->prepare(handles, opt.constraints, opt.soft_weight, opt.reference == Reference::affine ? shape2 : s_rest);
+    DeformResult res;
+    res.factorizations = igarashi->factorizations() - before;
+    n_factorizations += res.factorizations;
+    const auto t1 = Clock::now();
+    const detail::IgarashiOutput o = igarashi->solve(as_complex(targets), shape2);
+    linear_solves = o.linear_solves;
+    linear_seconds = o.linear_seconds;
+    res.positions.resize(o.step2.size());
+    for (std::size_t v = 0; v < o.step2.size(); ++v) res.positions[v] = to_v(o.step2[v]);
+    res.energy_history = {o.energy2_initial, o.energy2};
+    res.energy = o.energy2;
+    res.iterations = 1;
+    res.stop_reason = StopReason::single_solve;
+    res.converged = true;
+    return finish(std::move(res), targets, t0, t1);
+  }
+
   bool every_component_has(Index k) const {
     std::vector<Index> count(sz(n_components), 0);
     for (Index v : handles) ++count[sz(component[sz(v)])];
@@ -456,57 +536,61 @@ struct Deformer::Impl {
   }
 
   /// Local/global block descent with Anderson acceleration and a monotone safeguard
-  /// (Peng et al. 2018): an accelerated iterate is kept only if it lowers the energy.
+  /// (Peng et al. 2018): an accelerated iterate is kept only if it lowers the energy. The least-squares
+  /// problem of the mixing weights is solved through its small Gram matrix, updated one column per
+  /// iteration, so an iteration costs O(depth·n) beyond the local and global steps.
   void iterate(std::vector<Complex>& u, std::vector<Complex>& rhs, std::span<const Complex> tc,
                std::span<const Vec2> targets, DeformResult& res) {
     const std::size_t n = u.size();
+    const auto N = 2 * static_cast<Eigen::Index>(n);
     double E = local_step(u, targets);
     res.energy_history.push_back(E);
     const int depth = opt.anderson ? opt.anderson_depth : 0;
-    auto as_real = [](std::vector<Complex>& v) {
-      return Eigen::Map<Eigen::VectorXd>(reinterpret_cast<double*>(v.data()), 2 * static_cast<Eigen::Index>(v.size()));
-    };
-    std::vector<Complex> g(n), cand(n), f_prev, g_prev;
-    Eigen::MatrixXd dF, dG;
-    int cols = 0, next_col = 0;
+    auto as_real = [N](std::vector<Complex>& v) { return Eigen::Map<Eigen::VectorXd>(reinterpret_cast<double*>(v.data()), N); };
+    std::vector<Complex> g(n), cand(n), fk, f_prev, g_prev;
+    Eigen::MatrixXd dF, dG, gram;
     if (depth > 0) {
-      dF.resize(2 * static_cast<Eigen::Index>(n), depth);
-      dG.resize(2 * static_cast<Eigen::Index>(n), depth);
+      fk.resize(n);
+      f_prev.resize(n);
+      g_prev.resize(n);
+      dF.resize(N, depth);
+      dG.resize(N, depth);
+      gram.setZero(depth, depth);
     }
-    std::vector<Complex> fk(n);
+    bool have_prev = false;
+    int cols = 0, next_col = 0;
     res.stop_reason = StopReason::max_iterations;
     for (int it = 1; it <= opt.max_iterations; ++it) {
       global_rhs(rhs);
       solve_system(main, rhs, tc, g);
-      double E_new;
+      double E_new = 0.0;
+      bool accepted = false;
       if (depth > 0) {
-        for (std::size_t i = 0; i < n; ++i) fk[i] = g[i] - u[i];
-        if (!f_prev.empty()) {
-          dF.col(next_col) = as_real(fk) - as_real(f_prev);
+        auto F = as_real(fk);
+        F = as_real(g) - as_real(u);
+        if (have_prev) {
+          dF.col(next_col) = F - as_real(f_prev);
           dG.col(next_col) = as_real(g) - as_real(g_prev);
-          next_col = (next_col + 1) % depth;
           cols = std::min(cols + 1, depth);
+          for (int k = 0; k < cols; ++k) gram(k, next_col) = gram(next_col, k) = dF.col(k).dot(dF.col(next_col));
+          next_col = (next_col + 1) % depth;
         }
-        f_prev = fk;
-        g_prev = g;
-        bool accepted = false;
+        as_real(f_prev) = F;
+        as_real(g_prev) = as_real(g);
+        have_prev = true;
         if (cols > 0) {
-          const Eigen::VectorXd gamma = dF.leftCols(cols).colPivHouseholderQr().solve(as_real(fk));
-          Eigen::Map<Eigen::VectorXd>(reinterpret_cast<double*>(cand.data()), 2 * static_cast<Eigen::Index>(n)) =
-              as_real(g) - dG.leftCols(cols) * gamma;
+          Eigen::MatrixXd Gm = gram.topLeftCorner(cols, cols);
+          Gm.diagonal().array() += 1e-12 * Gm.diagonal().maxCoeff() + 1e-300;
+          const Eigen::VectorXd gamma = Gm.ldlt().solve(dF.leftCols(cols).transpose() * F);
           if (gamma.allFinite()) {
+            as_real(cand) = as_real(g) - dG.leftCols(cols) * gamma;
             E_new = local_step(cand, targets);
-            if (std::isfinite(E_new) && E_new <= E) {
-              accepted = true;
-            }
+            accepted = std::isfinite(E_new) && E_new <= E;
           }
+          if (!accepted) cols = next_col = 0;  // the history misled: restart it
         }
-        if (!accepted) {
-          cand = g;
-          E_new = local_step(cand, targets);
-          if (cols > 0) cols = next_col = 0;  // the history misled: restart it
-        }
-      } else {
+      }
+      if (!accepted) {
         cand = g;
         E_new = local_step(cand, targets);
       }
@@ -537,9 +621,13 @@ struct Deformer::Impl {
   }
 
   DeformResult finish(DeformResult res, std::span<const Vec2> targets, Clock::time_point t0, Clock::time_point t1) {
-    for (const Vec2& p : res.positions)
-      if (!std::isfinite(p.x()) || !std::isfinite(p.y()))
-        throw NoValidResultError("the solve produced non-finite positions (the system is ill-conditioned)");
+    Index bad = 0, first_bad = -1;
+    for (std::size_t v = 0; v < res.positions.size(); ++v)
+      if (!res.positions[v].allFinite() && bad++ == 0) first_bad = static_cast<Index>(v);
+    if (bad > 0)
+      throw NoValidResultError(fmt::format("the solve produced non-finite positions at {} vertices (first: vertex {}, "
+                                           "component {}): the system is ill-conditioned",
+                                           bad, first_bad, component[sz(first_bad)]));
     res.inverted_elements = inverted_elements(rest, res.positions);
     res.inverted_count = static_cast<Index>(res.inverted_elements.size());
     const AreaRatioRange ar = area_ratio_range(rest, res.positions);
@@ -559,6 +647,21 @@ struct Deformer::Impl {
   }
 };
 
+namespace {
+/// Impl::solve in the caller's coordinates: targets and initial guess moved to the inside frame,
+/// positions moved back.
+template <class Impl>
+DeformResult solve_moved(Impl& s, std::span<const Vec2> targets, std::span<const Vec2> initial) {
+  if (s.origin == Vec2::Zero()) return s.solve(targets, initial);
+  std::vector<Vec2> t(targets.begin(), targets.end()), x(initial.begin(), initial.end());
+  for (Vec2& p : t) p -= s.origin;
+  for (Vec2& p : x) p -= s.origin;
+  DeformResult r = s.solve(t, x);
+  for (Vec2& p : r.positions) p += s.origin;
+  return r;
+}
+}  // namespace
+
 Deformer::Deformer(PolyMesh2 rest, DeformOptions options)
     : impl_(std::make_unique<Impl>(std::move(rest), std::move(options))) {}
 Deformer::~Deformer() = default;
@@ -566,12 +669,12 @@ Deformer::Deformer(Deformer&&) noexcept = default;
 Deformer& Deformer::operator=(Deformer&&) noexcept = default;
 
 void Deformer::set_handles(std::span<const Index> vertices) { impl_->set_handles(vertices); }
-DeformResult Deformer::solve(std::span<const Vec2> targets) { return impl_->solve(targets, {}); }
+DeformResult Deformer::solve(std::span<const Vec2> targets) { return solve_moved(*impl_, targets, {}); }
 DeformResult Deformer::solve(std::span<const Vec2> targets, std::span<const Vec2> initial) {
   if (initial.empty()) throw InvalidInputError("the initial guess is empty");
-  return impl_->solve(targets, initial);
+  return solve_moved(*impl_, targets, initial);
 }
-const PolyMesh2& Deformer::rest() const noexcept { return impl_->rest; }
+const PolyMesh2& Deformer::rest() const noexcept { return impl_->given ? *impl_->given : impl_->rest; }
 const DeformOptions& Deformer::options() const noexcept { return impl_->opt; }
 std::span<const Index> Deformer::handle_vertices() const noexcept { return impl_->handles; }
 int Deformer::factorizations() const noexcept { return impl_->n_factorizations; }

@@ -6,20 +6,22 @@
 #include <algorithm>
 #include <cmath>
 
+#include "parallel.hpp"
+
 namespace rigidsweep::detail {
 namespace {
 std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
 Eigen::Vector2d vec(Complex z) { return {z.real(), z.imag()}; }
 
 /// Minimises (s − a)² + (d/s − b)² over s > 0: the root in (0, ∞) of s⁴ − a s³ + b d s − d²,
-/// bracketed (negative at 0) and found by safeguarded Newton.
-double best_stretch(double a, double b, double d) {
+/// bracketed (negative at 0) and found by safeguarded Newton from `guess` (if in the bracket).
+double best_stretch(double a, double b, double d, double guess) {
   auto h = [&](double s) { return ((s - a) * s * s + b * d) * s - d * d; };
   auto dh = [&](double s) { return (4 * s - 3 * a) * s * s + b * d; };
   double lo = 0.0, hi = std::max({a, std::sqrt(d), 1e-300});
   while (h(hi) <= 0) hi *= 2;
-  // Start from G rescaled to determinant d: exact when G is already a scaled rotation.
-  double s = b > 0 ? a * std::sqrt(d / (a * b)) : hi;
+  // Else start from G rescaled to determinant d: exact when G is already a scaled rotation.
+  double s = guess > lo && guess < hi ? guess : b > 0 ? a * std::sqrt(d / (a * b)) : hi;
   if (!(s > lo && s < hi)) s = hi;
   for (int it = 0; it < 60; ++it) {
     const double v = h(s);
@@ -76,21 +78,16 @@ void ElasticTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, Elast
   }
 }
 
-void ElasticTerm::add_laplacian(std::vector<Eigen::Triplet<Complex>>& t, double scale) const {
-  for (const ElasticPair& p : pairs_) {
-    const double w = scale * p.w;
-    t.emplace_back(p.i, p.i, w);
-    t.emplace_back(p.j, p.j, w);
-    t.emplace_back(p.i, p.j, -w);
-    t.emplace_back(p.j, p.i, -w);
-  }
+void ElasticTerm::add_laplacian(HermitianAccumulator& acc, double scale) const {
+  for (const ElasticPair& p : pairs_) acc.add_edge(p.i, p.j, scale * p.w);
 }
 
 double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matrix2d>& L) const {
   const std::size_t m = n_elements();
   L.resize(m);
-  double e = 0.0;
-  for (std::size_t t = 0; t < m; ++t) {
+  if (model_ == ElasticModel::area && stretch_.size() != m) stretch_.assign(m, 0.0);
+  // Elements are independent; chunked sums keep the energy the same whatever the thread count.
+  return parallel_chunk_sum(m, [&](std::size_t t) {
     Eigen::Matrix2d Lt;
     if (model_ == ElasticModel::rigid) {
       // R maximises Re(conj(R) Σ w b ā) over unit R: R = M/|M|, θ = atan2(Σ w a×b, Σ w a·b).
@@ -118,7 +115,9 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matr
       const Complex beta(0.5 * (G(0, 0) - G(1, 1)), 0.5 * (G(1, 0) + G(0, 1)));
       const double na = std::sqrt(norm2(alpha)), nb = std::sqrt(norm2(beta));
       const double d = c_det_sqrt_[t];
-      const double s1 = best_stretch(na + nb, na - nb, d), s2 = d / s1;
+      // The previous local step's stretch starts Newton next to the root once iterates settle.
+      const double s1 = best_stretch(na + nb, na - nb, d, stretch_[t]), s2 = d / s1;
+      stretch_[t] = s1;
       const Complex a2 = 0.5 * (s1 + s2) * (na > 0 ? alpha / na : Complex(1.0));
       const Complex b2 = nb > 0 ? 0.5 * (s1 - s2) * (beta / nb) : Complex(0.0);
       Eigen::Matrix2d Lp;
@@ -126,13 +125,14 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matr
       Lt = Lp * c_inv_sqrt_[t];
     }
     L[t] = Lt;
+    double e = 0.0;
     for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) {
       const ElasticPair& p = pairs_[k];
       const Eigen::Vector2d le = Lt * vec(p.e);
       e += p.w * norm2((z[sz(p.i)] - z[sz(p.j)]) - Complex(le.x(), le.y()));
     }
-  }
-  return e;
+    return e;
+  });
 }
 
 void ElasticTerm::add_rhs(std::span<const Eigen::Matrix2d> L, std::span<Complex> rhs, double scale) const {

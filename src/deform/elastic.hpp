@@ -8,6 +8,8 @@
 #include <rigidsweep/deform/options.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
+#include "assembly.hpp"
+
 #include <span>
 #include <vector>
 
@@ -25,8 +27,8 @@ public:
   /// (w = ¼, which gives A‖J − R‖² on a parallelogram, or 1).
   void build(const PolyMesh2& mesh, std::span<const Complex> s, ElasticWeights weights, ElasticModel model);
 
-  /// Triplets of the real weighted Laplacian Σ w (z_i − z_j)², scaled.
-  void add_laplacian(std::vector<Eigen::Triplet<Complex>>& t, double scale) const;
+  /// The real weighted Laplacian Σ w (z_i − z_j)², scaled.
+  void add_laplacian(HermitianAccumulator& a, double scale) const;
   /// Local step: the best map per element (rotations in closed form, no SVD; area-preserving maps
   /// by a 2×2 SVD and a scalar quartic); returns the energy at z.
   double fit_maps(std::span<const Complex> z, std::vector<Eigen::Matrix2d>& L) const;
@@ -42,6 +44,7 @@ private:
   // Area model: C_t = Σ w e eᵀ at rest, C_t^{-1/2}, and d_t = sqrt(det C_t) (see fit_maps).
   std::vector<Eigen::Matrix2d> c_inv_sqrt_;
   std::vector<double> c_det_sqrt_;
+  mutable std::vector<double> stretch_;  // last local step's stretch per element (Newton's start)
 };
 
 }  // namespace rigidsweep::detail

@@ -96,7 +96,9 @@ struct SparseFactor::Impl {
     if (common.status == CHOLMOD_NOT_POSDEF || L->minor < L->n) {
       const auto perm = static_cast<const int*>(L->Perm);
       failed = perm ? perm[L->minor] : static_cast<Eigen::Index>(L->minor);
-      throw SolverError(fmt::format("the system matrix is not positive definite (first failing unknown {})", failed));
+      throw SolverError(fmt::format("the system matrix is not positive definite: CHOLMOD met a non-positive pivot "
+                                    "at unknown {} (CHOLMOD_NOT_POSDEF, status {})",
+                                    failed, common.status));
     }
     if (common.status < CHOLMOD_OK)
       throw SolverError(fmt::format("the numeric factorisation failed (CHOLMOD status {}, out of memory?)", common.status));

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "parallel.hpp"
+
 namespace rigidsweep::detail {
 namespace {
 std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
@@ -26,49 +28,42 @@ void SiivTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, bool qua
   }
 }
 
-void SiivTerm::add_direct(std::vector<Eigen::Triplet<Complex>>& t, double scale) const {
+void SiivTerm::add_direct(HermitianAccumulator& acc, double scale) const {
   for (const SiivCorner& q : corners_) {
     const Index idx[3] = {q.b, q.a, q.v};
     const Complex k[3] = {1.0, -q.c, q.c - 1.0};
     for (int p = 0; p < 3; ++p)
-      for (int r = 0; r < 3; ++r) t.emplace_back(idx[p], idx[r], scale * q.weight * std::conj(k[p]) * k[r]);
+      for (int r = 0; r < 3; ++r) acc.add(idx[p], idx[r], scale * q.weight * std::conj(k[p]) * k[r]);
   }
 }
 
-void SiivTerm::add_local_global(std::vector<Eigen::Triplet<Complex>>& t, double scale) const {
+void SiivTerm::add_local_global(HermitianAccumulator& acc, double scale) const {
   for (const SiivCorner& q : corners_) {
     const double w = scale * q.lg_weight;
-    for (Index o : {q.a, q.b}) {
-      t.emplace_back(q.v, q.v, w);
-      t.emplace_back(o, o, w);
-      t.emplace_back(q.v, o, -w);
-      t.emplace_back(o, q.v, -w);
-    }
+    acc.add_edge(q.v, q.a, w);
+    acc.add_edge(q.v, q.b, w);
   }
 }
 
 double SiivTerm::energy(std::span<const Complex> z) const {
-  double e = 0.0;
-  for (const SiivCorner& q : corners_) {
+  return parallel_chunk_sum(corners_.size(), [&](std::size_t i) {
+    const SiivCorner& q = corners_[i];
     const Complex zv = z[sz(q.v)];
-    e += q.weight * norm2((z[sz(q.b)] - zv) - q.c * (z[sz(q.a)] - zv));
-  }
-  return e;
+    return q.weight * norm2((z[sz(q.b)] - zv) - q.c * (z[sz(q.a)] - zv));
+  });
 }
 
 double SiivTerm::fit_similarities(std::span<const Complex> z, std::vector<Complex>& S) const {
   S.resize(corners_.size());
-  double e = 0.0;
-  for (std::size_t i = 0; i < corners_.size(); ++i) {
+  return parallel_chunk_sum(corners_.size(), [&](std::size_t i) {
     const SiivCorner& q = corners_[i];
     const Complex zv = z[sz(q.v)];
     const Complex p = z[sz(q.a)] - zv, r = z[sz(q.b)] - zv;
     const double den = norm2(q.ea) + norm2(q.eb);
     const Complex s = (std::conj(q.ea) * p + std::conj(q.eb) * r) / den;
     S[i] = s;
-    e += q.lg_weight * (norm2(p - s * q.ea) + norm2(r - s * q.eb));
-  }
-  return e;
+    return q.lg_weight * (norm2(p - s * q.ea) + norm2(r - s * q.eb));
+  });
 }
 
 void SiivTerm::add_local_global_rhs(std::span<const Complex> S, std::span<Complex> rhs, double scale) const {

@@ -6,6 +6,8 @@
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
+#include "assembly.hpp"
+
 #include <span>
 #include <vector>
 
@@ -25,10 +27,10 @@ public:
   /// its diagonal vertex (as a second residual b := diagonal).
   void build(const PolyMesh2& mesh, std::span<const Complex> s, bool quad_diagonals);
 
-  /// Direct form: triplets of the complex-Hermitian normal matrix (both triangles), scaled.
-  void add_direct(std::vector<Eigen::Triplet<Complex>>& t, double scale) const;
+  /// Direct form: the complex-Hermitian normal matrix, scaled.
+  void add_direct(HermitianAccumulator& a, double scale) const;
   /// Local/global form: the real Laplacian of the corner edges (v, a), (v, b).
-  void add_local_global(std::vector<Eigen::Triplet<Complex>>& t, double scale) const;
+  void add_local_global(HermitianAccumulator& a, double scale) const;
 
   /// Direct energy Σ w |r|².
   double energy(std::span<const Complex> z) const;

@@ -93,9 +93,11 @@ ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> bo
   } else {
     DeformOptions o = deform_options;
     o.constraints = ConstraintMode::hard;
-    o.method = method == ProjectionMethod::paper  ? Method::paper
-               : method == ProjectionMethod::arap ? Method::arap
-                                                  : Method::laplace;
+    o.method = method == ProjectionMethod::paper      ? Method::paper
+               : method == ProjectionMethod::arap     ? Method::arap
+               : method == ProjectionMethod::siiv     ? Method::siiv
+               : method == ProjectionMethod::igarashi ? Method::igarashi
+                                                      : Method::laplace;
     o.reference = method == ProjectionMethod::laplace ? Reference::none : Reference::affine;
     std::vector<Handle> handles(boundary.size());
     for (std::size_t i = 0; i < boundary.size(); ++i) handles[i] = Handle{boundary[i], targets[i]};

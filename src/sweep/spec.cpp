@@ -19,10 +19,12 @@ constexpr Names<PathType, 3> path_names{
     {{PathType::extrude, "extrude"}, {PathType::revolve, "revolve"}, {PathType::guide, "guide"}}};
 constexpr Names<HoleMatching, 2> hole_names{
     {{HoleMatching::centroid, "centroid"}, {HoleMatching::order, "order"}}};
-constexpr Names<ProjectionMethod, 4> projection_names{{{ProjectionMethod::paper, "paper"},
+constexpr Names<ProjectionMethod, 6> projection_names{{{ProjectionMethod::paper, "paper"},
                                                        {ProjectionMethod::arap, "arap"},
                                                        {ProjectionMethod::affine, "affine"},
-                                                       {ProjectionMethod::laplace, "laplace"}}};
+                                                       {ProjectionMethod::laplace, "laplace"},
+                                                       {ProjectionMethod::siiv, "siiv"},
+                                                       {ProjectionMethod::igarashi, "igarashi"}}};
 constexpr Names<LayersMethod, 4> layers_names{{{LayersMethod::automatic, "auto"},
                                                {LayersMethod::linear, "linear"},
                                                {LayersMethod::affine_blend, "affine_blend"},

@@ -204,6 +204,39 @@ def deform_formats_and_options(ctx):
 
 
 @case
+def baseline_methods(ctx):
+    """Every --method runs through the CLI (docs/BASELINES.md); `projection: "igarashi"` and
+    `--projection siiv` run a sweep."""
+    rest, faces = read_obj(ctx.ex("bar.obj"))
+    results = {}
+    for method in ("paper", "siiv", "arap", "igarashi", "affine", "laplace"):
+        rc, out, err = ctx.run("deform", ctx.ex("bar.obj"), "--handles", ctx.ex("bar_bend90.json"), "-o", f"{method}.obj",
+                               "--report", f"{method}.json", "--method", method, "--quiet")
+        check(rc == 0, f"--method {method}: exit {rc}: {err}")
+        r = json.load(open(ctx.path(f"{method}.json")))
+        check(r["method"] == method, f"--method {method}: the report says {r['method']}")
+        if method != "affine":  # the affine map fits the handles in the least-squares sense only
+            check(r["max_handle_error"] < 1e-9, f"{method}: handle error {r['max_handle_error']}")
+        results[method] = read_obj(ctx.path(f"{method}.obj"))[0]
+    # Igarashi's step 2 keeps element areas closer to the rest than step 1 (= siiv on triangles).
+    def worst_log_ratio(pts):
+        return max(abs(math.log(signed_area(f, pts) / signed_area(f, rest))) for f in faces)
+    check(all(signed_area(f, results["igarashi"]) > 0 for f in faces), "igarashi: an inverted triangle")
+    check(worst_log_ratio(results["igarashi"]) < worst_log_ratio(results["siiv"]),
+          "igarashi does not keep the areas better than siiv")
+
+    spec = json.load(open(ctx.ex("sweep_circle_to_square.json")))
+    spec["source"]["mesh"] = ctx.ex(spec["source"]["mesh"])
+    spec["projection"] = "igarashi"
+    ctx.write("spec.json", json.dumps(spec))
+    for extra, want in (([], "igarashi"), (["--projection", "siiv"], "siiv")):
+        rc, out, err = ctx.run("sweep", "spec.json", "-o", "hex.msh", "--report", "sweep.json", *extra)
+        check(rc == 0, f"sweep {extra}: exit {rc}: {err}")
+        r = json.load(open(ctx.path("sweep.json")))
+        check(r["projection"]["method"] == want, f"sweep {extra}: projection {r['projection']['method']}")
+
+
+@case
 def deform_examples(ctx):
     """Every bundled example deforms with no inverted element."""
     for mesh, handles in (("bar.obj", "bar_bend180.json"), ("bar_quads.obj", "bar_bend90.json"),

@@ -69,6 +69,8 @@ enum class ProjectionMethod {
   arap,     ///< ARAP relative to the affine image
   affine,   ///< the least-squares affine map of the boundary nodes (Roca–Sarrate); boundary on target
   laplace,  ///< uniform (Tutte) Laplacian with the boundary fixed
+  siiv,     ///< E_SIIV alone (one solve) relative to the affine image (docs/BASELINES.md)
+  igarashi, ///< Igarashi et al. 2005 two-step relative to the affine image (docs/BASELINES.md)
 };
 
 /// How the interior nodes of the layers between the end faces are placed (§6.3).
