@@ -159,6 +159,15 @@ void StagedOutputs::commit_all() {
   }
 }
 
+std::string naming_target(std::string message, const std::filesystem::path& temporary,
+                          const std::filesystem::path& target) {
+  const std::string from = temporary.string(), to = target.string();
+  for (std::size_t at = message.find(from); !from.empty() && at != std::string::npos;
+       at = message.find(from, at + to.size()))
+    message.replace(at, from.size(), to);
+  return message;
+}
+
 std::string short_number(double v) {
   if (!std::isfinite(v)) return fmt::format("{}", v);
   const double a = std::abs(v);

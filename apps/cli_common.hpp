@@ -3,6 +3,7 @@
 // line on terminals, and staged outputs that appear all together or not at all.
 #include <chrono>
 #include <filesystem>
+#include <rigidsweep/error.hpp>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -75,6 +76,10 @@ void check_output_path(const std::filesystem::path& path, std::string_view what)
 /// \throw CliError if two outputs are the same file
 void check_distinct_outputs(const std::vector<std::filesystem::path>& paths);
 
+/// `message` with every mention of `temporary` replaced by `target`.
+std::string naming_target(std::string message, const std::filesystem::path& temporary,
+                          const std::filesystem::path& target);
+
 /// Outputs written to hidden temporaries next to their targets (same extension, so writers that
 /// choose the format by extension still work), renamed into place only by commit_all(). Destroyed
 /// without commit_all() (an error, an interruption), every temporary is removed and previous files
@@ -88,6 +93,17 @@ public:
 
   /// Temporary path to write `target` to.
   std::filesystem::path stage(const std::filesystem::path& target);
+  /// Runs `write(temporary)` for `target`; an IoError from it (a full disk) names `target`, not
+  /// the hidden temporary.
+  template <class Write>
+  void write(const std::filesystem::path& target, Write&& write) {
+    const std::filesystem::path temporary = stage(target);
+    try {
+      write(temporary);
+    } catch (const IoError& e) {
+      throw IoError(naming_target(e.what(), temporary, target));
+    }
+  }
   /// Renames every staged file to its target. \throw IoError (the remaining ones are removed)
   void commit_all();
 

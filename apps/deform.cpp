@@ -92,7 +92,11 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
 
   // ---- everything that can be checked before reading anything --------------------------------
   const DeformOptions flag_options = apply_flags(sub, a, DeformOptions{});
-  check_options(flag_options);
+  try {
+    check_options(flag_options);
+  } catch (const InvalidInputError& e) {
+    throw CliError(fmt::format("bad option on the command line: {}", e.what()));
+  }
   if (a.msh_version != 22 && a.msh_version != 41) {
     throw CliError(fmt::format("--msh-version must be 22 or 41, got {}", a.msh_version));
   }
@@ -130,7 +134,14 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
   // ---- inputs ---------------------------------------------------------------------------------
   const Stopwatch read_clock;
   PolyMesh2 mesh = read_poly_mesh(mesh_path);
-  const ValidationReport validation = validate_mesh(mesh);
+  // The library names the element; the message also needs the file.
+  const ValidationReport validation = [&] {
+    try {
+      return validate_mesh(mesh);
+    } catch (const InvalidMeshError& e) {
+      throw InvalidMeshError(fmt::format("{}: {}", a.mesh, e.what()), e.element(), e.vertex());
+    }
+  }();
   if (!a.quiet) {
     for (const std::string& n : validation.notes) print_note(fmt::format("{}: {}", a.mesh, n));
   }
@@ -151,7 +162,15 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
                                 short_number(diag > 0 ? it.max_move / diag : it.max_move)));
     return true;
   };
-  DeformResult result = deform(mesh, handle_file.handles, options);
+  DeformResult result = [&] {
+    try {
+      return deform(mesh, handle_file.handles, options);
+    } catch (const HandleError& e) {
+      throw HandleError(fmt::format("{} with the handles of {}: {}", a.mesh, a.handles, e.what()));
+    } catch (const SolverError& e) {
+      throw SolverError(fmt::format("{}: {}", a.mesh, e.what()));
+    }
+  }();
   progress.clear();
   throw_if_interrupted();
 
@@ -184,14 +203,15 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
   MeshWriteOptions write_options;
   write_options.msh_version = a.msh_version;
   write_options.binary = a.binary;
-  write_poly_mesh(staged.stage(out_path), deformed, write_options);
+  staged.write(out_path, [&](const fs::path& p) { write_poly_mesh(p, deformed, write_options); });
   if (!a.svg.empty()) {
     const SvgOptions svg_options;
     std::vector<Index> handle_vertices;
     handle_vertices.reserve(handle_file.handles.size());
     for (const Handle& h : handle_file.handles) handle_vertices.push_back(h.vertex);
-    write_svg(staged.stage(a.svg), mesh, result.positions, handle_vertices, result.inverted_elements,
-              svg_options);
+    staged.write(a.svg, [&](const fs::path& p) {
+      write_svg(p, mesh, result.positions, handle_vertices, result.inverted_elements, svg_options);
+    });
   }
   DeformReportContext context;
   if (!a.report.empty()) {
@@ -210,7 +230,7 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
     context.notes = validation.notes;
     context.read_seconds = read_seconds;
     context.total_seconds = total.seconds();
-    write_deform_report(staged.stage(a.report), result, options, context);
+    staged.write(a.report, [&](const fs::path& p) { write_deform_report(p, result, options, context); });
   }
   throw_if_interrupted();
   staged.commit_all();

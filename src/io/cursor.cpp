@@ -101,6 +101,10 @@ Cursor Cursor::open(const std::filesystem::path& path) {
   if (in.bad()) throw IoError(fmt::format("error while reading '{}'", path.string()));
   Cursor c(path.string(), std::move(data));
   if (c.at_end()) throw ParseError(path.string(), 0, "the file is empty");
+  // Classic Mac OS line ends would make the whole file one line: say so instead of a misleading
+  // message about that line.
+  if (c.data().find('\n') == std::string::npos && c.data().find('\r') != std::string::npos)
+    throw ParseError(path.string(), 0, "the lines end in CR only (classic Mac OS); only LF and CR LF line ends are read");
   return c;
 }
 

@@ -20,14 +20,20 @@ namespace rigidsweep::io_detail {
 
 using std::filesystem::path;
 
-// ---- per-format entry points -------------------------------------------------------------------
+class Cursor;
+
+// ---- per-format entry points (a reader takes a path or a Cursor over bytes in memory) -----------
 PolyMesh2 read_obj(const path& p);
 PolyMesh2 read_off(const path& p);
+PolyMesh2 read_obj(Cursor c);
+PolyMesh2 read_off(Cursor c);
 void write_obj(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
 void write_off(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
 
 PolyMesh2 read_msh_poly(const path& p);
 HexMesh read_msh_hex(const path& p);
+PolyMesh2 read_msh_poly(Cursor c);
+HexMesh read_msh_hex(Cursor c);
 void write_msh_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
 void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
 
@@ -35,6 +41,10 @@ PolyMesh2 read_vtk_poly(const path& p);
 HexMesh read_vtk_hex(const path& p);
 PolyMesh2 read_vtu_poly(const path& p);
 HexMesh read_vtu_hex(const path& p);
+PolyMesh2 read_vtk_poly(Cursor c);
+HexMesh read_vtk_hex(Cursor c);
+PolyMesh2 read_vtu_poly(Cursor c);
+HexMesh read_vtu_hex(Cursor c);
 void write_vtk_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
 void write_vtk_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
 void write_vtu_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);

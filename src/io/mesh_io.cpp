@@ -69,6 +69,50 @@ PolyMesh2 read_poly_mesh(const std::filesystem::path& path) {
   }
 }
 
+namespace {
+
+io_detail::Cursor memory_cursor(std::string data, const std::string& label) {
+  io_detail::Cursor c(label, std::move(data));
+  if (c.at_end()) throw ParseError(label, 0, "the file is empty");
+  return c;
+}
+
+}  // namespace
+
+PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format, const std::string& label) {
+  io_detail::Cursor c = memory_cursor(std::move(data), label);
+  switch (format) {
+    case MeshFormat::obj:
+      return io_detail::read_obj(std::move(c));
+    case MeshFormat::off:
+      return io_detail::read_off(std::move(c));
+    case MeshFormat::msh:
+      return io_detail::read_msh_poly(std::move(c));
+    case MeshFormat::vtk:
+      return io_detail::read_vtk_poly(std::move(c));
+    case MeshFormat::vtu:
+      return io_detail::read_vtu_poly(std::move(c));
+    default:
+      throw InvalidInputError(fmt::format("'{}': {} data cannot be read as a planar mesh", label,
+                                          format_name(format)));
+  }
+}
+
+HexMesh read_hex_mesh_from_memory(std::string data, MeshFormat format, const std::string& label) {
+  io_detail::Cursor c = memory_cursor(std::move(data), label);
+  switch (format) {
+    case MeshFormat::msh:
+      return io_detail::read_msh_hex(std::move(c));
+    case MeshFormat::vtk:
+      return io_detail::read_vtk_hex(std::move(c));
+    case MeshFormat::vtu:
+      return io_detail::read_vtu_hex(std::move(c));
+    default:
+      throw InvalidInputError(fmt::format("'{}': {} data cannot be read as a hex mesh", label,
+                                          format_name(format)));
+  }
+}
+
 void write_poly_mesh(const std::filesystem::path& path, const PolyMesh2& mesh,
                      const MeshWriteOptions& options) {
   const MeshFormat f = format_from_path(path);

@@ -119,7 +119,7 @@ private:
 
 class MshReader {
 public:
-  MshReader(const path& p, Want want) : c_(Cursor::open(p)), want_(want) {}
+  MshReader(Cursor c, Want want) : c_(std::move(c)), want_(want) {}
 
   void parse() {
     bool seen_format = false;
@@ -1000,14 +1000,18 @@ private:
 
 }  // namespace
 
-PolyMesh2 read_msh_poly(const path& p) {
-  MshReader r(p, Want::poly);
+PolyMesh2 read_msh_poly(const path& p) { return read_msh_poly(Cursor::open(p)); }
+
+PolyMesh2 read_msh_poly(Cursor c) {
+  MshReader r(std::move(c), Want::poly);
   r.parse();
   return r.to_poly();
 }
 
-HexMesh read_msh_hex(const path& p) {
-  MshReader r(p, Want::hex);
+HexMesh read_msh_hex(const path& p) { return read_msh_hex(Cursor::open(p)); }
+
+HexMesh read_msh_hex(Cursor c) {
+  MshReader r(std::move(c), Want::hex);
   r.parse();
   return r.to_hex();
 }

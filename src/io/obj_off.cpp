@@ -1,4 +1,5 @@
 // Wavefront OBJ and OFF: planar tri/quad meshes (docs/FORMATS.md).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <rigidsweep/io/atomic_file.hpp>
@@ -40,8 +41,9 @@ double coordinate(Cursor& c, std::int64_t line, std::string_view word, std::size
 
 }  // namespace
 
-PolyMesh2 read_obj(const path& p) {
-  Cursor c = Cursor::open(p);
+PolyMesh2 read_obj(const path& p) { return read_obj(Cursor::open(p)); }
+
+PolyMesh2 read_obj(Cursor c) {
   std::vector<Vec3> x;
   std::vector<std::int64_t> lines;
   PolyMesh2 m;
@@ -84,15 +86,23 @@ PolyMesh2 read_obj(const path& p) {
       if (m.faces.size() >= static_cast<std::size_t>(kMaxIndex)) c.fail(ln, "too many faces");
       m.faces.push_back(f);
     }
-    // Everything else (vt, vn, g, o, s, usemtl, mtllib, l, p...) carries nothing a planar mesh needs.
+    // Everything else (vt, vn, g, o, s, usemtl, mtllib, l, p...) carries nothing a planar mesh needs;
+    // but a word that is no OBJ keyword at all (binary bytes, a stray byte-order mark) is garbage,
+    // not a statement to skip.
+    else if (!std::all_of(kw.begin(), kw.end(), [](char ch) {
+               return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
+             })) {
+      c.fail(ln, fmt::format("{} is not an OBJ statement (binary data or a stray byte-order mark?)", shown(kw)));
+    }
   }
   if (x.empty()) c.fail(0, "no vertices ('v' lines) in the file");
   m.points = planar_points(x, lines, {}, c.label());
   return m;
 }
 
-PolyMesh2 read_off(const path& p) {
-  Cursor c = Cursor::open(p);
+PolyMesh2 read_off(const path& p) { return read_off(Cursor::open(p)); }
+
+PolyMesh2 read_off(Cursor c) {
   std::vector<std::string_view> w;
   std::string_view line;
   std::int64_t ln = 0;
@@ -167,6 +177,16 @@ PolyMesh2 read_off(const path& p) {
       face[j] = static_cast<Index>(*v);
     }
     m.faces.push_back(face);
+  }
+  // Data after the declared faces means the counts are wrong: say so rather than drop it.
+  for (;;) {
+    ln = c.line();
+    if (!c.next_line(line)) break;
+    split_words(line, w);
+    if (!w.empty())
+      c.fail(ln, fmt::format("data after the {} faces the header declares (line {}): the face count is wrong or "
+                             "the file has extra lines",
+                             nf, counts_line));
   }
   m.points = planar_points(x, lines, {}, c.label());
   return m;

@@ -208,7 +208,7 @@ std::size_t type_size(VType t) {
 
 class LegacyReader {
 public:
-  explicit LegacyReader(const path& p) : c_(Cursor::open(p)) {}
+  explicit LegacyReader(Cursor c) : c_(std::move(c)) {}
   Cursor& cursor() { return c_; }
 
   VtkData parse() {
@@ -606,7 +606,7 @@ struct XmlTag {
 
 class VtuReader {
 public:
-  explicit VtuReader(const path& p) : c_(Cursor::open(p)) {}
+  explicit VtuReader(Cursor c) : c_(std::move(c)) {}
   Cursor& cursor() { return c_; }
 
   VtkData parse() {
@@ -634,8 +634,9 @@ public:
         seen_piece = in_piece = true;
         n_points = int_attr(tag, "NumberOfPoints");
         n_cells = int_attr(tag, "NumberOfCells");
-        if (n_points < 0 || n_points > kMaxIndex || n_cells < 0)
-          fail(tag, "bad NumberOfPoints or NumberOfCells");
+        if (n_points < 0 || n_points > kMaxIndex || n_cells < 0 || n_cells > kMaxIndex)
+          fail(tag, fmt::format("NumberOfPoints {} or NumberOfCells {} is out of range [0, {}]", n_points, n_cells,
+                                kMaxIndex));
       } else if (in_piece && (tag.name == "Points" || tag.name == "Cells" || tag.name == "PointData" ||
                               tag.name == "CellData")) {
         if (!tag.empty) section = tag.name;
@@ -933,26 +934,34 @@ void vtu_array(Out& out, std::string_view name, const char* type, std::size_t n,
 
 }  // namespace
 
-PolyMesh2 read_vtk_poly(const path& p) {
-  LegacyReader r(p);
+PolyMesh2 read_vtk_poly(const path& p) { return read_vtk_poly(Cursor::open(p)); }
+
+PolyMesh2 read_vtk_poly(Cursor c) {
+  LegacyReader r(std::move(c));
   VtkData d = r.parse();
   return poly_from_vtk(r.cursor(), d);
 }
 
-HexMesh read_vtk_hex(const path& p) {
-  LegacyReader r(p);
+HexMesh read_vtk_hex(const path& p) { return read_vtk_hex(Cursor::open(p)); }
+
+HexMesh read_vtk_hex(Cursor c) {
+  LegacyReader r(std::move(c));
   VtkData d = r.parse();
   return hex_from_vtk(r.cursor(), d);
 }
 
-PolyMesh2 read_vtu_poly(const path& p) {
-  VtuReader r(p);
+PolyMesh2 read_vtu_poly(const path& p) { return read_vtu_poly(Cursor::open(p)); }
+
+PolyMesh2 read_vtu_poly(Cursor c) {
+  VtuReader r(std::move(c));
   VtkData d = r.parse();
   return poly_from_vtk(r.cursor(), d);
 }
 
-HexMesh read_vtu_hex(const path& p) {
-  VtuReader r(p);
+HexMesh read_vtu_hex(const path& p) { return read_vtu_hex(Cursor::open(p)); }
+
+HexMesh read_vtu_hex(Cursor c) {
+  VtuReader r(std::move(c));
   VtkData d = r.parse();
   return hex_from_vtk(r.cursor(), d);
 }

@@ -12,6 +12,9 @@ namespace {
 
 std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
 
+constexpr double kMaxExtent = 1e100;
+constexpr double kMinExtent = 1e-100;
+
 /// Directed half-edges grouped by their start vertex (CSR), so a twin is found by scanning the
 /// few outgoing edges of one vertex: no hash map, linear in the mesh size.
 struct HalfedgeIndex {
@@ -78,6 +81,21 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
     const Vec2& p = mesh.points[sz(i)];
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()))
       throw InvalidMeshError(fmt::format("vertex {} has a non-finite coordinate ({}, {})", i, p.x(), p.y()), -1, i);
+  }
+  {
+    // Squared lengths and areas (diag^2 and beyond) must neither overflow nor underflow.
+    const double d = bbox_diagonal(mesh.points);
+    if (!(d <= kMaxExtent) || (d > 0.0 && d < kMinExtent)) {
+      Index far = 0;
+      for (Index i = 1; i < n; ++i)
+        if (mesh.points[sz(i)].cwiseAbs().maxCoeff() > mesh.points[sz(far)].cwiseAbs().maxCoeff()) far = i;
+      throw InvalidMeshError(
+          fmt::format("the mesh is too {}: its bounding-box diagonal is {:.3g} (vertex {} at ({:.6g}, {:.6g})), outside "
+                      "[{:g}, {:g}] where squared lengths would {} a double; scale the coordinates",
+                      d > 1.0 ? "large" : "small", d, far, mesh.points[sz(far)].x(), mesh.points[sz(far)].y(),
+                      kMinExtent, kMaxExtent, d > 1.0 ? "overflow" : "underflow"),
+          -1, far);
+    }
   }
   for (Index fi = 0; fi < m; ++fi) {
     const Face& f = mesh.faces[sz(fi)];
@@ -235,8 +253,15 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
     for (int k = 0; k < f.size(); ++k) ++valence[sz(f[k])];
   for (Index v = 0; v < n; ++v) {
     if (valence[sz(v)] == 0) {
-      if (!opt.allow_isolated_vertices)
-        throw InvalidMeshError(fmt::format("vertex {} is not used by any element", v), -1, v);
+      if (!opt.allow_isolated_vertices) {
+        Index twin = -1;  // an unused copy of a used vertex is the usual cause: name it
+        for (Index u = 0; u < n && twin < 0; ++u)
+          if (u != v && valence[sz(u)] > 0 && mesh.points[sz(u)] == mesh.points[sz(v)]) twin = u;
+        throw InvalidMeshError(fmt::format("vertex {} is not used by any element{}", v,
+                                           twin >= 0 ? fmt::format(" (it is a duplicate of vertex {})", twin)
+                                                     : std::string()),
+                               -1, v);
+      }
       ++rep.isolated_vertices;
     }
     if (boundary_count[sz(v)] > 2)
@@ -244,6 +269,34 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
           fmt::format("vertex {} is non-manifold: {} boundary edges meet there (elements touching only at a vertex)", v,
                       boundary_count[sz(v)]),
           -1, v);
+  }
+  // Coincident vertices are legal (a slit, a crack) but usually an exporter's duplicates that cut
+  // the mesh apart: say so, since the pieces then deform independently.
+  {
+    std::vector<Index> order(sz(n));
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+      const Vec2 &p = mesh.points[sz(a)], &q = mesh.points[sz(b)];
+      return p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && a < b)));
+    });
+    Index first_a = -1, first_b = -1;
+    for (std::size_t k = 1; k < order.size(); ++k) {
+      if (mesh.points[sz(order[k])] != mesh.points[sz(order[k - 1])]) continue;
+      if (rep.coincident_pairs++ == 0) {
+        first_a = std::min(order[k], order[k - 1]);
+        first_b = std::max(order[k], order[k - 1]);
+      }
+    }
+    if (rep.coincident_pairs > 0) {
+      const Vec2& p = mesh.points[sz(first_a)];
+      rep.notes.push_back(fmt::format("vertices {} and {} coincide at ({:.10g}, {:.10g}){}: the elements on either side "
+                                      "are not connected there (duplicate vertices?)",
+                                      first_a, first_b, p.x(), p.y(),
+                                      rep.coincident_pairs > 1
+                                          ? fmt::format(", and {} more such pair{}", rep.coincident_pairs - 1,
+                                                        rep.coincident_pairs > 2 ? "s" : "")
+                                          : std::string()));
+    }
   }
   // A vertex where two closed fans meet passes the count test; walking its fan finds it.
   const HalfedgeIndex he(mesh);
@@ -333,8 +386,11 @@ MeshTopology build_topology(const PolyMesh2& mesh) {
       u = boundary_next[sz(u)];
     }
     const std::size_t k = loop.verts.size();
+    // Relative to the loop's first vertex: far from the origin the plain shoelace sum cancels
+    // catastrophically (a 1e-6 loop at 1e6 would get an area of either sign).
+    const Vec2 o = mesh.points[sz(loop.verts[0])];
     for (std::size_t i = 0; i < k; ++i)
-      loop.area += 0.5 * cross2(mesh.points[sz(loop.verts[i])], mesh.points[sz(loop.verts[(i + 1) % k])]);
+      loop.area += 0.5 * cross2(mesh.points[sz(loop.verts[i])] - o, mesh.points[sz(loop.verts[(i + 1) % k])] - o);
     per_comp[sz(t.component_of_vertex[sz(v)])].push_back(std::move(loop));
   }
   for (Index c = 0; c < t.n_components; ++c) {

@@ -64,12 +64,18 @@ struct Sweeper::Impl {
       notes.push_back(
           fmt::format("source outline meshed into {} quads ({} nodes)", m.n_faces(), m.n_vertices()));
     }
-    const ValidationReport vr = validate_mesh(m);
+    ValidationReport vr;
+    try {
+      vr = validate_mesh(m);
+    } catch (const InvalidMeshError& e) {
+      throw InvalidMeshError(fmt::format("source face ({}): {}", spec.source.name, e.what()), e.element(), e.vertex());
+    }
     for (const auto& note : vr.notes) notes.push_back("source: " + note);
     for (Index f = 0; f < m.n_faces(); ++f)
       if (m.faces[sz(f)].size() != 4)
         throw InvalidInputError(fmt::format(
-            "element {} of the source face is a triangle: sweeping needs an all-quad source mesh", f));
+            "element {} of the source face ({}) is a triangle: sweeping needs an all-quad source mesh", f,
+            spec.source.name));
     MeshTopology t = build_topology(m);
     if (t.n_components != 1)
       throw InvalidInputError(fmt::format(
@@ -87,7 +93,12 @@ struct Sweeper::Impl {
     const double t0 = now();
     if (spec.target.mesh) {
       PolyMesh2 tm = drop_tags(*spec.target.mesh);
-      validate_mesh(tm);
+      try {
+        validate_mesh(tm);
+      } catch (const InvalidMeshError& e) {
+        throw InvalidMeshError(fmt::format("target face ({}): {}", spec.target.name, e.what()), e.element(),
+                               e.vertex());
+      }
       corr = match_boundaries_to_mesh(*source, *topo, tm, spec.target.hole_matching, spec.correspondence);
     } else {
       corr =

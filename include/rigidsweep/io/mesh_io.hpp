@@ -35,6 +35,12 @@ void write_poly_mesh(const std::filesystem::path& path, const PolyMesh2& mesh,
 /// Reads a hexahedral mesh (.msh .vtk .vtu) with its groups where the format has them.
 HexMesh read_hex_mesh(const std::filesystem::path& path);
 
+/// The readers over bytes already in memory (fuzzing, embedded data): `format` replaces the
+/// extension, `label` stands for the file name in messages. Same errors as the path readers
+/// (an empty `data` is a ParseError), never IoError.
+PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format, const std::string& label = "<memory>");
+HexMesh read_hex_mesh_from_memory(std::string data, MeshFormat format, const std::string& label = "<memory>");
+
 /// Writes a hex mesh with its groups and cell fields (.msh .vtu .vtk .inp .exo).
 void write_hex_mesh(const std::filesystem::path& path, const HexMesh& mesh,
                     const MeshWriteOptions& options = {});

@@ -22,6 +22,7 @@ struct ValidationReport {
   Index flipped_faces = 0;       ///< faces flipped to make the orientation consistent and CCW
   Index n_components = 0;        ///< edge-connected components
   Index isolated_vertices = 0;   ///< vertices used by no face (only if allowed)
+  Index coincident_pairs = 0;    ///< pairs of distinct vertices at exactly the same position (noted)
   std::vector<std::string> notes;  ///< human-readable notes ("12 faces were clockwise; flipped")
 };
 
@@ -29,7 +30,8 @@ struct ValidationReport {
 /// \throw InvalidMeshError naming the element or vertex: index out of range or negative, repeated
 ///   vertex in a face, non-finite coordinate, degenerate (zero-area) face, an edge shared by more
 ///   than two faces, a non-manifold vertex, orientation that cannot be made consistent (Möbius-like)
-///   or is inconsistent while fix_orientation is false, an empty mesh.
+///   or is inconsistent while fix_orientation is false, an empty mesh, a bounding-box diagonal
+///   outside [1e-100, 1e100] (squared lengths would overflow or underflow).
 ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& options = {});
 
 /// Topology of a validated mesh (\pre validate_mesh() passed).
