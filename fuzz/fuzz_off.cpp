@@ -1,0 +1,6 @@
+// libFuzzer target: the OFF reader.
+#include "mesh_target.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  return rigidsweep::fuzz::read_mesh_bytes(data, size, rigidsweep::MeshFormat::off, false);
+}
