@@ -1,0 +1,489 @@
+// deform(), Deformer and read_handles() (deform/deformer.hpp, config/handles.hpp).
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <rigidsweep/config/deform_report.hpp>
+#include <rigidsweep/config/handles.hpp>
+#include <rigidsweep/deform/deformer.hpp>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/mesh/topology.hpp>
+
+#include "common.hpp"
+
+namespace rigidsweep::python {
+namespace {
+
+// ---- options: the keys of handle files' "options" object (docs/CLI.md) ----------------------------
+
+struct OptionSpec {
+  const char* name;
+  const char* help;
+  std::function<void(DeformOptions&, py::handle)> set;
+  std::function<py::object(const DeformOptions&)> get;
+};
+
+std::string type_name(py::handle obj) {
+  return py::str(py::type::of(obj).attr("__name__"));
+}
+
+// numpy.bool_ is not a Python bool ("bool_" in numpy 1, "bool" in numpy 2).
+bool is_bool(py::handle v) {
+  if (PyBool_Check(v.ptr())) return true;
+  const std::string name = type_name(v);
+  return name == "bool_" || name == "bool";
+}
+
+double number_of(py::handle v, const char* name) {
+  if (is_bool(v) || !(PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr()) || PyNumber_Check(v.ptr())) ||
+      py::isinstance<py::str>(v))
+    throw_invalid(fmt::format("option '{}' must be a number, got {}", name, type_name(v)));
+  return py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
+}
+
+long long integer_of(py::handle v, const char* name, long long min_value) {
+  PyObject* idx = is_bool(v) ? nullptr : PyNumber_Index(v.ptr());
+  if (idx == nullptr) {
+    PyErr_Clear();
+    throw_invalid(fmt::format("option '{}' must be an integer, got {}", name, type_name(v)));
+  }
+  const long long x = PyLong_AsLongLong(idx);
+  Py_DECREF(idx);
+  if (x < min_value)
+    throw_invalid(fmt::format("option '{}' must be at least {}, got {}", name, min_value, x));
+  if (x > std::numeric_limits<int>::max())
+    throw_invalid(fmt::format("option '{}' is too large ({})", name, x));
+  return x;
+}
+
+bool bool_of(py::handle v, const char* name) {
+  if (!is_bool(v))
+    throw_invalid(fmt::format("option '{}' must be True or False, got {}", name, type_name(v)));
+  return PyObject_IsTrue(v.ptr()) == 1;
+}
+
+std::string string_of(py::handle v, const char* name) {
+  if (!py::isinstance<py::str>(v))
+    throw_invalid(fmt::format("option '{}' must be a str, got {}", name, type_name(v)));
+  return v.cast<std::string>();
+}
+
+template <class E>
+py::object name_object(E e) {
+  return py::str(std::string(to_string(e)));
+}
+
+const std::vector<OptionSpec>& option_specs() {
+  static const std::vector<OptionSpec> specs{
+      {"method", "the energy: paper (E_SIIV + omega*E_EL) | siiv | arap | igarashi | affine | laplace",
+       [](DeformOptions& o, py::handle v) { o.method = parse_method(string_of(v, "method")); },
+       [](const DeformOptions& o) { return name_object(o.method); }},
+      {"omega", "weight of the elastic energy against SIIV (paper method), > 0",
+       [](DeformOptions& o, py::handle v) { o.omega = number_of(v, "omega"); },
+       [](const DeformOptions& o) { return py::object(py::float_(o.omega)); }},
+      {"iterations", "maximum number of iterations (>= 0)",
+       [](DeformOptions& o, py::handle v) {
+         o.max_iterations = static_cast<int>(integer_of(v, "iterations", 0));
+       },
+       [](const DeformOptions& o) { return py::object(py::int_(o.max_iterations)); }},
+      {"tolerance", "stop when the largest vertex move < tolerance x the rest bbox diagonal",
+       [](DeformOptions& o, py::handle v) { o.move_tolerance = number_of(v, "tolerance"); },
+       [](const DeformOptions& o) { return py::object(py::float_(o.move_tolerance)); }},
+      {"energy_tolerance", "stop when the relative energy decrease < this",
+       [](DeformOptions& o, py::handle v) { o.energy_tolerance = number_of(v, "energy_tolerance"); },
+       [](const DeformOptions& o) { return py::object(py::float_(o.energy_tolerance)); }},
+      {"constraints", "hard (handles met to round-off) | soft (penalties)",
+       [](DeformOptions& o, py::handle v) {
+         o.constraints = parse_constraint_mode(string_of(v, "constraints"));
+       },
+       [](const DeformOptions& o) { return name_object(o.constraints); }},
+      {"soft_weight", "penalty weight of soft constraints, x the mean diagonal of the system",
+       [](DeformOptions& o, py::handle v) { o.soft_weight = number_of(v, "soft_weight"); },
+       [](const DeformOptions& o) { return py::object(py::float_(o.soft_weight)); }},
+      {"reference", "rest shape: none | similarity | affine (fitted to the handles)",
+       [](DeformOptions& o, py::handle v) { o.reference = parse_reference(string_of(v, "reference")); },
+       [](const DeformOptions& o) { return name_object(o.reference); }},
+      {"formulation", "auto | direct | local-global",
+       [](DeformOptions& o, py::handle v) { o.formulation = parse_formulation(string_of(v, "formulation")); },
+       [](const DeformOptions& o) { return name_object(o.formulation); }},
+      {"weights", "elastic edge weights: cotangent | uniform",
+       [](DeformOptions& o, py::handle v) {
+         o.elastic_weights = parse_elastic_weights(string_of(v, "weights"));
+       },
+       [](const DeformOptions& o) { return name_object(o.elastic_weights); }},
+      {"elastic", "elastic term of the paper method: area (area-preserving fit) | rigid (rotations)",
+       [](DeformOptions& o, py::handle v) { o.elastic_model = parse_elastic_model(string_of(v, "elastic")); },
+       [](const DeformOptions& o) { return name_object(o.elastic_model); }},
+      {"initial", "initial guess: auto | siiv | rest | previous (the Deformer's last result)",
+       [](DeformOptions& o, py::handle v) { o.initial = parse_initial_guess(string_of(v, "initial")); },
+       [](const DeformOptions& o) { return name_object(o.initial); }},
+      {"quad_diagonals", "SIIV on quads also ties each corner to its diagonal vertex",
+       [](DeformOptions& o, py::handle v) { o.quad_diagonals = bool_of(v, "quad_diagonals"); },
+       [](const DeformOptions& o) { return py::object(py::bool_(o.quad_diagonals)); }},
+      {"anderson", "Anderson acceleration of the iterations (monotone safeguard)",
+       [](DeformOptions& o, py::handle v) { o.anderson = bool_of(v, "anderson"); },
+       [](const DeformOptions& o) { return py::object(py::bool_(o.anderson)); }},
+      {"anderson_depth", "Anderson history length, 1..50",
+       [](DeformOptions& o, py::handle v) {
+         o.anderson_depth = static_cast<int>(integer_of(v, "anderson_depth", 0));
+       },
+       [](const DeformOptions& o) { return py::object(py::int_(o.anderson_depth)); }},
+      {"local_global_min_vertices", "formulation='auto' switches to local/global from this many vertices",
+       [](DeformOptions& o, py::handle v) {
+         o.local_global_min_vertices = static_cast<Index>(integer_of(v, "local_global_min_vertices", 0));
+       },
+       [](const DeformOptions& o) { return py::object(py::int_(o.local_global_min_vertices)); }},
+  };
+  return specs;
+}
+
+std::string accepted_names(const std::vector<std::string>& extra) {
+  std::string s;
+  for (const OptionSpec& spec : option_specs()) s += (s.empty() ? "" : ", ") + std::string(spec.name);
+  for (const std::string& e : extra) s += ", " + e;
+  return s;
+}
+
+/// Applies the keyword options on top of `o` (and checks them). Keys in `extra` are left alone.
+DeformOptions apply_options(DeformOptions o, const py::dict& kwargs, const char* function,
+                            const std::vector<std::string>& extra = {}) {
+  for (const auto& [key, value] : kwargs) {
+    const std::string name = py::str(key);
+    if (std::find(extra.begin(), extra.end(), name) != extra.end()) continue;
+    const auto& specs = option_specs();
+    const auto it =
+        std::find_if(specs.begin(), specs.end(), [&](const OptionSpec& s) { return name == s.name; });
+    if (it == specs.end())
+      throw py::type_error(
+          fmt::format("{}() got an unexpected keyword argument '{}'; the accepted options are: {}", function,
+                      name, accepted_names(extra)));
+    it->set(o, value);
+  }
+  check_options(o);
+  return o;
+}
+
+py::dict options_dict(const DeformOptions& o, const std::vector<std::string>* only = nullptr) {
+  py::dict d;
+  for (const OptionSpec& s : option_specs()) {
+    if (only && std::find(only->begin(), only->end(), s.name) == only->end()) continue;
+    d[s.name] = s.get(o);
+  }
+  return d;
+}
+
+std::string options_doc() {
+  const DeformOptions d;
+  std::string s;
+  for (const OptionSpec& spec : option_specs()) {
+    const std::string value = py::repr(spec.get(d));
+    s += fmt::format("  {:<26} {}\n  {:<26}   default {}\n", spec.name, spec.help, "", value);
+  }
+  return s;
+}
+
+// ---- results ----------------------------------------------------------------------------------------
+
+/// What the report says about the mesh, from its validation.
+DeformReportContext mesh_context(const PolyMesh2& mesh, const ValidationReport& v) {
+  DeformReportContext c;
+  c.version = version();
+  c.n_vertices = mesh.n_vertices();
+  c.n_faces = mesh.n_faces();
+  for (const Face& f : mesh.faces) (f.size() == 3 ? c.n_triangles : c.n_quads) += 1;
+  c.n_components = v.n_components;
+  c.flipped_faces = v.flipped_faces;
+  c.bbox_diagonal = bbox_diagonal(mesh.points);
+  c.notes = v.notes;
+  return c;
+}
+
+std::string id_list(const std::vector<Index>& ids, std::size_t max_shown = 20) {
+  std::string s;
+  for (std::size_t i = 0; i < ids.size() && i < max_shown; ++i) s += (i ? ", " : "") + std::to_string(ids[i]);
+  if (ids.size() > max_shown) s += fmt::format(", ... ({} more)", ids.size() - max_shown);
+  return s;
+}
+
+/// The CLI's checks of a result (apps/deform.cpp), then (positions, report dict).
+py::tuple finish(DeformResult&& r, const DeformOptions& options, DeformReportContext context, Index n_faces,
+                 bool fail_on_inverted, double total_seconds) {
+  for (std::size_t v = 0; v < r.positions.size(); ++v)
+    if (!r.positions[v].allFinite())
+      throw NoValidResultError(fmt::format("the deformation produced a non-finite position at vertex {}", v));
+  if (r.inverted_count > 0) {
+    const std::string what = fmt::format("{} of {} elements are inverted: {}", r.inverted_count, n_faces,
+                                         id_list(r.inverted_elements));
+    if (fail_on_inverted)
+      throw NoValidResultError(what + " (fail_on_inverted=True)",
+                               r.inverted_elements.empty() ? -1 : r.inverted_elements.front());
+    if (PyErr_WarnEx(PyExc_RuntimeWarning, (what + "; see report['inverted_elements']").c_str(), 1) != 0)
+      throw py::error_already_set();
+  }
+  context.total_seconds = total_seconds;
+  DeformOptions shown = options;
+  shown.on_iteration = nullptr;
+  py::object report = json_loads(deform_report_json(r, shown, context));
+  return py::make_tuple(points_array(std::move(r.positions)), report);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+std::vector<Vec2> targets_of(py::handle targets, std::size_t k) {
+  std::vector<Vec2> t = to_points2(targets, "targets");
+  if (t.size() != k)
+    throw HandleError(
+        fmt::format("{} handles but {} targets: give one (x, y) target per handle", k, t.size()));
+  return t;
+}
+
+// ---- the Deformer class --------------------------------------------------------------------------
+
+struct PyDeformer {
+  std::unique_ptr<Deformer> deformer;
+  DeformReportContext context;
+  std::unique_ptr<InterruptPoll> poll;
+  std::mutex busy;
+
+  PyDeformer(py::handle V, py::handle F, const py::dict& kwargs) {
+    PolyMesh2 mesh = to_poly_mesh(V, F);
+    DeformOptions o = apply_options(DeformOptions{}, kwargs, "Deformer");
+    const ValidationReport v = validate_mesh(mesh);
+    context = mesh_context(mesh, v);
+    o.on_iteration = callback();
+    py::gil_scoped_release release;
+    deformer = std::make_unique<Deformer>(std::move(mesh), std::move(o));
+  }
+
+  std::function<bool(const IterationInfo&)> callback() {
+    return [this](const IterationInfo&) { return poll ? poll->poll() : true; };
+  }
+
+  std::unique_lock<std::mutex> lock() {
+    std::unique_lock<std::mutex> l(busy, std::try_to_lock);
+    if (!l.owns_lock()) throw std::runtime_error("this Deformer is in use by another thread");
+    return l;
+  }
+};
+
+constexpr const char* deform_doc_head = R"doc(deform(V, F, handles, targets, **options) -> (X, report)
+
+Deforms a planar triangle, quad or mixed mesh as rigidly as possible so that vertex handles[i]
+reaches targets[i] (docs/DEFORM.md). One-shot: builds a Deformer, factorises, solves; use Deformer
+to move the same handles many times with one factorisation.
+
+V        (n, 2) float64 rest positions.
+F        (m, 3) or (m, 4) ints (-1 in the 4th column: a triangle), or a list of 3- and
+         4-vertex lists. Faces are oriented counter-clockwise first (as the CLI does).
+handles  (k,) ints: the controlled vertices (0-based).
+targets  (k, 2) float64: where they go.
+
+Returns X, an (n, 2) float64 array of the deformed positions, and report, a dict with the keys of
+the CLI's `rigidsweep deform --report` JSON (docs/CLI.md): iterations, energy, energy_history,
+converged, stop_reason, inverted_count, inverted_elements, max_handle_error, area_ratio_min/max,
+options, times, mesh, ...
+
+Options (keyword arguments, the keys of a handle file's "options" object and the CLI's flags,
+with the same names for the choices):
+)doc";
+
+constexpr const char* deform_doc_tail =
+    R"doc(  fail_on_inverted           raise NoValidResultError if the result has inverted elements
+                               default False (a RuntimeWarning is issued instead)
+
+An unknown keyword raises TypeError listing the accepted ones. Bad values raise
+InvalidInputError; bad handles (out of range, repeated, a component without a handle) raise
+HandleError; a failed factorisation SolverError; a non-finite result NoValidResultError; all
+with the library's message. Ctrl-C interrupts the iterations (KeyboardInterrupt); the GIL is
+released while the library works.
+
+Example:
+    X, report = rigidsweep.deform(V, F, [0, 40], [[0, 0], [3, 2]], method="arap", iterations=50)
+)doc";
+
+}  // namespace
+
+void bind_deform(py::module_& m) {
+  const std::string opts = options_doc();
+
+  m.def(
+      "deform",
+      [](py::handle V, py::handle F, py::handle handles, py::handle targets, const py::kwargs& kwargs) {
+        const auto start = std::chrono::steady_clock::now();
+        PolyMesh2 mesh = to_poly_mesh(V, F);
+        DeformOptions options = apply_options(DeformOptions{}, kwargs, "deform", {"fail_on_inverted"});
+        const bool fail_on_inverted =
+            kwargs.contains("fail_on_inverted") && bool_of(kwargs["fail_on_inverted"], "fail_on_inverted");
+        const std::vector<Index> vertices = to_index_vector(handles, "handles");
+        const std::vector<Vec2> t = targets_of(targets, vertices.size());
+        std::vector<Handle> hs(vertices.size());
+        for (std::size_t i = 0; i < hs.size(); ++i) hs[i] = Handle{vertices[i], t[i]};
+        const ValidationReport validation = validate_mesh(mesh);
+        DeformReportContext context = mesh_context(mesh, validation);
+        context.n_handles = static_cast<Index>(hs.size());
+
+        InterruptPoll poll;
+        options.on_iteration = [&poll](const IterationInfo&) { return poll.poll(); };
+        DeformResult r;
+        {
+          py::gil_scoped_release release;
+          r = deform(mesh, hs, options);
+        }
+        poll.rethrow_if_raised();
+        return finish(std::move(r), options, std::move(context), mesh.n_faces(), fail_on_inverted,
+                      seconds_since(start));
+      },
+      py::arg("V"), py::arg("F"), py::arg("handles"), py::arg("targets"),
+      (std::string(deform_doc_head) + opts + deform_doc_tail).c_str());
+
+  py::class_<PyDeformer> cls(m, "Deformer",
+                             (std::string(R"doc(Deformer(V, F, **options)
+
+The as-rigid-as-possible deformer that keeps its factorisation while the handle set is unchanged:
+the first solve() after set_handles() factorises, then every solve() for new targets costs only the
+iterations (the interactive drag loop).
+
+V, F as for deform(); the mesh is validated and oriented counter-clockwise here. Options as for
+deform():
+)doc") + opts + R"doc(
+Example:
+    d = rigidsweep.Deformer(V, F, method="paper")
+    d.set_handles([0, 40])
+    for t in path:
+        X, report = d.solve([[0, 0], t])  # report['factorizations'] is 0 after the first solve
+)doc")
+                                 .c_str());
+  cls.def(py::init([](py::handle V, py::handle F, const py::kwargs& kwargs) {
+            return std::make_unique<PyDeformer>(V, F, kwargs);
+          }),
+          py::arg("V"), py::arg("F"));
+  cls.def(
+      "set_handles",
+      [](PyDeformer& self, py::handle handles) {
+        const std::vector<Index> v = to_index_vector(handles, "handles");
+        auto lock = self.lock();
+        py::gil_scoped_release release;
+        self.deformer->set_handles(v);
+      },
+      py::arg("handles"),
+      R"doc(set_handles(handles)
+
+Chooses the controlled vertices ((k,) ints, 0-based); the next solve() factorises for them, later
+ones reuse the factors (except with reference='affine', whose rest shape follows the targets).
+Raises HandleError for an out-of-range or repeated vertex, or a component without a handle (two
+for method='siiv'); SolverError if the factorisation fails.)doc");
+  cls.def(
+      "solve",
+      [](PyDeformer& self, py::handle targets, py::handle initial, bool fail_on_inverted) {
+        const auto start = std::chrono::steady_clock::now();
+        const std::vector<Vec2> t = targets_of(targets, self.deformer->handle_vertices().size());
+        const std::vector<Vec2> x0 = initial.is_none() ? std::vector<Vec2>{} : to_points2(initial, "initial");
+        if (!initial.is_none() && x0.size() != static_cast<std::size_t>(self.deformer->rest().n_vertices()))
+          throw_invalid(fmt::format("initial has {} positions for {} vertices", x0.size(),
+                                    self.deformer->rest().n_vertices()));
+        auto lock = self.lock();
+        self.poll = std::make_unique<InterruptPoll>();
+        DeformResult r;
+        {
+          py::gil_scoped_release release;
+          r = x0.empty() ? self.deformer->solve(t) : self.deformer->solve(t, x0);
+        }
+        std::unique_ptr<InterruptPoll> poll = std::move(self.poll);
+        poll->rethrow_if_raised();
+        DeformReportContext context = self.context;
+        context.n_handles = static_cast<Index>(t.size());
+        return finish(std::move(r), self.deformer->options(), std::move(context),
+                      self.deformer->rest().n_faces(), fail_on_inverted, seconds_since(start));
+      },
+      py::arg("targets"), py::arg("initial") = py::none(), py::kw_only(), py::arg("fail_on_inverted") = false,
+      R"doc(solve(targets, initial=None, *, fail_on_inverted=False) -> (X, report)
+
+Solves for new handle targets ((k, 2) float64, targets[i] for the i-th vertex given to
+set_handles), starting from `initial` ((n, 2), optional) or the option `initial`. Returns the
+deformed positions and the report dict, as deform(). Raises HandleError if the target count
+differs from the handle count or a target is not finite.)doc");
+  cls.def(
+      "set_options",
+      [](PyDeformer& self, const py::kwargs& kwargs) {
+        auto lock = self.lock();
+        DeformOptions o = apply_options(self.deformer->options(), kwargs, "set_options");
+        o.on_iteration = self.callback();
+        py::gil_scoped_release release;
+        self.deformer->set_options(o);
+      },
+      R"doc(set_options(**options)
+
+Changes options (the keywords of deform()) on top of the current ones. Iterations, tolerances and
+the initial guess keep the factorisation; method, omega, weights, constraints, formulation,
+reference re-factorise on the next solve.)doc");
+  cls.def_property_readonly(
+      "options", [](const PyDeformer& self) { return options_dict(self.deformer->options()); },
+      "The current options as a dict (the keywords of deform()).");
+  cls.def_property_readonly(
+      "handles",
+      [](const PyDeformer& self) {
+        const auto h = self.deformer->handle_vertices();
+        return vector_array(std::vector<Index>(h.begin(), h.end()));
+      },
+      "(k,) int32: the vertices given to set_handles().");
+  cls.def_property_readonly(
+      "factorizations", [](const PyDeformer& self) { return self.deformer->factorizations(); },
+      "Numeric factorisations so far (the first solve of a handle set factorises; later ones reuse it).");
+  cls.def_property_readonly(
+      "rest",
+      [](const PyDeformer& self) {
+        PolyMesh2 rest = self.deformer->rest();
+        return py::make_tuple(points_array(std::move(rest.points)), faces_array(std::move(rest.faces)));
+      },
+      "(V, F): the rest mesh as validated (faces counter-clockwise).");
+  cls.def_property_readonly(
+      "n_vertices", [](const PyDeformer& self) { return self.deformer->rest().n_vertices(); },
+      "Number of vertices.");
+  cls.def("__repr__", [](const PyDeformer& self) {
+    return fmt::format("<rigidsweep.Deformer: {} vertices, {} faces, {} handles, method {}>",
+                       self.deformer->rest().n_vertices(), self.deformer->rest().n_faces(),
+                       self.deformer->handle_vertices().size(), to_string(self.deformer->options().method));
+  });
+
+  m.def(
+      "read_handles",
+      [](py::handle path, py::handle V, py::handle F) {
+        const std::filesystem::path p = to_path(path);
+        PolyMesh2 mesh;
+        mesh.points = to_points2(V, "V");
+        if (!F.is_none()) mesh.faces = to_faces(F, mesh.n_vertices(), "F");
+        const HandleFile file = read_handle_file(p, mesh);
+        std::vector<Index> vertices;
+        std::vector<Vec2> targets;
+        for (const Handle& h : file.handles) {
+          vertices.push_back(h.vertex);
+          targets.push_back(h.position);
+        }
+        return py::make_tuple(vector_array(std::move(vertices)), points_array(std::move(targets)),
+                              options_dict(file.options, &file.option_keys));
+      },
+      py::arg("path"), py::arg("V"), py::arg("F") = py::none(),
+      R"doc(read_handles(path, V, F=None) -> (handles, targets, options)
+
+Reads a handle file (JSON, docs/CLI.md "Handle files": vertex handles and box/disk regions moved
+rigidly) against the mesh's rest positions V ((n, 2) float64). Returns the handle vertices ((k,)
+int32, deduplicated, in order of first appearance), their targets ((k, 2) float64) and the
+file's "options" as a dict of deform() keywords (only those the file sets), so that
+
+    h, t, opts = rigidsweep.read_handles("bend.json", V, F)
+    X, report = rigidsweep.deform(V, F, h, t, **opts)
+
+does what `rigidsweep deform MESH --handles bend.json` does.
+Raises ParseError / HandleError ('FILE:LINE: ...'), IoError.)doc");
+
+  m.def(
+      "default_options", []() { return options_dict(DeformOptions{}); },
+      "default_options() -> dict\n\nThe default value of every deform() option.");
+}
+
+}  // namespace rigidsweep::python
