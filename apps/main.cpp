@@ -92,6 +92,9 @@ int main(int argc, char** argv) {
     rigidsweep::cli::add_deform_command(app);
     rigidsweep::cli::add_sweep_command(app);
     rigidsweep::cli::add_quality_command(app);
+#ifdef RIGIDSWEEP_HAVE_SERVE
+    rigidsweep::cli::add_serve_command(app);
+#endif
   } catch (const std::exception& e) {
     return report(exit_code::internal, "internal error", e.what());
   }

@@ -18,5 +18,7 @@ public:
 void add_deform_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_quality_command(CLI::App& app);
+/// `rigidsweep serve` (docs/SERVE.md); built when cpp-httplib is found (RIGIDSWEEP_HAVE_SERVE).
+void add_serve_command(CLI::App& app);
 
 }  // namespace rigidsweep::cli

@@ -1,0 +1,29 @@
+# `rigidsweep serve` (docs/SERVE.md): API tests (Python, urllib) and the browser end-to-end test
+# (node + playwright-core from web/node_modules driving Debian's chromium). Both need a CLI built
+# with cpp-httplib; the browser test skips itself (77) without playwright-core, chromium or the
+# 3-D view. Screenshots: ${CMAKE_CURRENT_BINARY_DIR}/artifacts.
+if(TARGET test_serve)
+  target_include_directories(test_serve PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+  target_link_libraries(test_serve PRIVATE nlohmann_json::nlohmann_json)
+endif()
+if(NOT TARGET rigidsweep_cli)
+  return()
+endif()
+get_target_property(cli_defs rigidsweep_cli COMPILE_DEFINITIONS)
+if(NOT "${cli_defs}" MATCHES "RIGIDSWEEP_HAVE_SERVE")
+  return()
+endif()
+add_test(NAME serve.api
+  COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/api_test.py --cli $<TARGET_FILE:rigidsweep_cli>
+          --examples ${PROJECT_SOURCE_DIR}/examples --work ${CMAKE_CURRENT_BINARY_DIR}/api_work)
+set_tests_properties(serve.api PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
+
+find_program(RIGIDSWEEP_NODE node)
+if(RIGIDSWEEP_NODE)
+  add_test(NAME serve.e2e
+    COMMAND ${RIGIDSWEEP_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --cli $<TARGET_FILE:rigidsweep_cli>
+            --source ${PROJECT_SOURCE_DIR} --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+  set_tests_properties(serve.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli RUN_SERIAL TRUE)
+else()
+  message(STATUS "node not found: the browser test of `rigidsweep serve` is not registered")
+endif()
