@@ -49,7 +49,7 @@ rigidsweep_floor(io DEPS rigidsweep_mesh)
 include(${CMAKE_CURRENT_SOURCE_DIR}/src/io/exodus.cmake)  # optional .exo output, io only
 rigidsweep_floor(quality DEPS rigidsweep_mesh)
 rigidsweep_floor(deform DEPS rigidsweep_quality rigidsweep_mesh)
-target_link_libraries(rigidsweep_deform PRIVATE Cholmod::Cholmod Threads::Threads)
+target_link_libraries(rigidsweep_deform PRIVATE Cholmod::Cholmod Threads::Threads ${CMAKE_DL_LIBS})
 # The local steps split their element loops over threads (src/deform/parallel.hpp); without
 # OpenMP the pragmas are ignored and the loops run serially, with the same results.
 find_package(OpenMP COMPONENTS CXX)

@@ -36,7 +36,7 @@ using Json = nlohmann::json;
 /// (sent on release) then iterates to convergence.
 struct DragSettings {
   int max_iterations = 8;
-  double budget_seconds = 0.020;  ///< iterations stop once this much time has gone
+  double budget_seconds = 0.020;  ///< no iteration starts that would end past this
 };
 
 /// Non-finite numbers become null (JSON has no NaN).
@@ -242,8 +242,13 @@ private:
       o.max_iterations = std::max(1, drag_.max_iterations);
       const auto start = std::chrono::steady_clock::now();
       const double budget = drag_.budget_seconds;
-      o.on_iteration = [start, budget](const IterationInfo&) {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < budget;
+      // Stop before an iteration that would overrun the budget (judged by the longest so far),
+      // so an update stays within it instead of ending one iteration past it.
+      o.on_iteration = [start, budget, last = 0.0, longest = 0.0](const IterationInfo&) mutable {
+        const double now = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        longest = std::max(longest, now - last);
+        last = now;
+        return now + longest < budget;
       };
     }
     deformer_.set_options(o);

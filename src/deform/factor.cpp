@@ -3,9 +3,47 @@
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/error.hpp>
 
+#include <dlfcn.h>
+
 #include <cstring>
 
 namespace rigidsweep {
+namespace {
+
+/// Sets OpenBLAS's thread count for the lifetime of the guard, if the BLAS in the process is
+/// OpenBLAS (looked up at run time: any other BLAS, or none, is left alone).
+class BlasThreads {
+public:
+  explicit BlasThreads(int n) {
+    if (n <= 0 || !api().set || !api().get) return;
+    previous_ = api().get();
+    if (previous_ != n) api().set(n);
+    else previous_ = 0;
+  }
+  ~BlasThreads() {
+    if (previous_ > 0) api().set(previous_);
+  }
+  BlasThreads(const BlasThreads&) = delete;
+  BlasThreads& operator=(const BlasThreads&) = delete;
+
+private:
+  struct Api {
+    void (*set)(int) = nullptr;
+    int (*get)() = nullptr;
+  };
+  static const Api& api() {
+    static const Api a = [] {
+      Api r;
+      r.set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+      r.get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+      return r;
+    }();
+    return a;
+  }
+  int previous_ = 0;
+};
+
+}  // namespace
 
 struct SparseFactor::Impl {
   FactorOptions options;
@@ -60,6 +98,7 @@ struct SparseFactor::Impl {
   template <class Scalar>
   void factorize(const Eigen::SparseMatrix<Scalar>& A, bool is_complex) {
     if (A.rows() != A.cols()) throw SolverError("the system matrix is not square");
+    const BlasThreads blas(options.blas_threads);
     failed = -1;
     cholmod_sparse S{};
     S.nrow = static_cast<size_t>(A.rows());
@@ -115,6 +154,7 @@ void SparseFactor::factorize(const Eigen::SparseMatrix<Complex>& lower) { impl_-
 
 void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
   Impl& s = *impl_;
+  const BlasThreads blas(s.options.blas_threads);
   if (!s.L) throw SolverError("internal: solve before factorize");
   const auto n = static_cast<std::size_t>(s.n);
   if (b.size() != n || x.size() != n) throw SolverError("internal: right-hand side of the wrong size");

@@ -113,9 +113,10 @@ PolyMesh2 poly_from_vtk(Cursor& c, VtkData& d) {
     m.point_ids.assign(a->values.begin(), a->values.end());
   }
   if (const VtkArray* a = find_array(d.cell_arrays, "face_id", d.n_cells()); a) {
-    std::vector<std::int64_t> ids;
-    for (std::size_t i : kept) ids.push_back(static_cast<std::int64_t>(a->values[i]));
-    if (integral_ids(std::vector<double>(ids.begin(), ids.end()))) m.face_ids = std::move(ids);
+    // Checked as doubles first: converting an out-of-range double (1e300, NaN) is undefined.
+    std::vector<double> ids;
+    for (std::size_t i : kept) ids.push_back(a->values[i]);
+    if (integral_ids(ids)) m.face_ids.assign(ids.begin(), ids.end());
   }
   normalize_ids(m.point_ids);
   normalize_ids(m.face_ids);

@@ -24,6 +24,10 @@ enum class FactorKind {
 struct FactorOptions {
   Ordering ordering = Ordering::automatic;  ///< automatic: CHOLMOD tries AMD, then METIS if it fills
   FactorKind kind = FactorKind::automatic;
+  /// Threads OpenBLAS may use inside this factor's calls (restored afterwards); 0 leaves BLAS as
+  /// it is. 1 by default: the supernodal kernels are small, and OpenBLAS threads spinning next to
+  /// the deformer's own threads doubled the run time on 2 cores (docs/BENCHMARKS.md).
+  int blas_threads = 1;
 };
 
 class SparseFactor {
