@@ -249,15 +249,17 @@ class DeformErrors(TempDirTest):
 
 class Interrupt(unittest.TestCase):
     def test_ctrl_c_interrupts_a_long_solve(self):
-        V, F = grid_mesh(120, 30)
+        # Big enough that reaching the energy's round-off floor (where energy_tolerance=0 stops)
+        # takes seconds, while the signal comes after 0.05 s: the interrupt must be what ends it.
+        V, F = grid_mesh(300, 75)
         left = np.flatnonzero(V[:, 0] == 0)
-        right = np.flatnonzero(V[:, 0] == 120)
+        right = np.flatnonzero(V[:, 0] == 300)
         handles = np.concatenate([left, right])
         targets = V[handles].copy()
-        targets[len(left):] = targets[len(left):][:, ::-1] * [1, -1] + [60, 60]  # turn the right end
+        targets[len(left):] = targets[len(left):][:, ::-1] * [1, -1] + [150, 150]  # turn the right end
         d = rs.Deformer(V, F, tolerance=0.0, energy_tolerance=0.0, iterations=10**7)  # never ends by itself within the ctest timeout
         d.set_handles(handles)
-        timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer = threading.Timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT))
         timer.start()
         try:
             with self.assertRaises(KeyboardInterrupt):
