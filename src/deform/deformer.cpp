@@ -17,6 +17,7 @@
 #include "complex_math.hpp"
 #include "elastic.hpp"
 #include "igarashi.hpp"
+#include "parallel.hpp"
 #include "siiv.hpp"
 
 namespace rigidsweep {
@@ -89,6 +90,7 @@ struct Deformer::Impl {
   // Reference shape the terms were built from, and the one the matrix was built from.
   std::vector<Complex> s_ref;
   bool terms_built = false;
+  bool siiv_built = false;
   Affine2 terms_map, matrix_map;
   SiivTerm siiv;
   ElasticTerm elastic;
@@ -194,11 +196,22 @@ struct Deformer::Impl {
     if (terms_built && map == terms_map) return;
     s_ref.resize(s_rest.size());
     for (std::size_t i = 0; i < s_rest.size(); ++i) s_ref[i] = to_c(map(rest.points[i]));
-    siiv.build(rest, s_ref, opt.quad_diagonals);
+    siiv_built = false;  // built when a system needs it: arap and laplace never do
     elastic.build(rest, s_ref, opt.elastic_weights,
                   opt.method == Method::paper ? opt.elastic_model : ElasticModel::rigid);
     terms_map = map;
     terms_built = true;
+    if (needs_siiv(main_kind())) ensure_siiv();  // the local step may use it before any rebuild
+  }
+
+  static bool needs_siiv(SystemKind k) {
+    return k == SystemKind::paper_direct || k == SystemKind::paper_local_global || k == SystemKind::siiv;
+  }
+
+  void ensure_siiv() {
+    if (siiv_built) return;
+    siiv.build(rest, s_ref, opt.quad_diagonals);
+    siiv_built = true;
   }
 
   void add_uniform_laplacian(detail::HermitianAccumulator& acc) const {
@@ -250,6 +263,7 @@ struct Deformer::Impl {
     const Index n = rest.n_vertices();
     if (pattern.size() != n) pattern.build(rest);
     detail::HermitianAccumulator acc(pattern);
+    if (needs_siiv(kind)) ensure_siiv();
     switch (kind) {
       case SystemKind::paper_direct:
         siiv.add_direct(acc, 1.0);
@@ -401,6 +415,14 @@ struct Deformer::Impl {
 
   /// Per component: the rest shape moved by the similarity fitted to its handles.
   std::vector<Complex> rest_guess(std::span<const Complex> s, std::span<const Vec2> targets) const {
+    const std::vector<Affine2> maps = component_similarities(s, targets);
+    std::vector<Complex> z(s.size());
+    for (std::size_t v = 0; v < s.size(); ++v) z[v] = to_c(maps[sz(component[v])](to_v(s[v])));
+    return z;
+  }
+
+  /// Per component: the similarity taking the handles of shape s closest to their targets.
+  std::vector<Affine2> component_similarities(std::span<const Complex> s, std::span<const Vec2> targets) const {
     std::vector<std::vector<Vec2>> from(sz(n_components)), to(sz(n_components));
     for (std::size_t h = 0; h < handles.size(); ++h) {
       const Index c = component[sz(handles[h])];
@@ -410,9 +432,7 @@ struct Deformer::Impl {
     std::vector<Affine2> maps(sz(n_components));
     for (Index c = 0; c < n_components; ++c)
       if (!from[sz(c)].empty()) maps[sz(c)] = fit_similarity(from[sz(c)], to[sz(c)]);
-    std::vector<Complex> z(s.size());
-    for (std::size_t v = 0; v < s.size(); ++v) z[v] = to_c(maps[sz(component[v])](to_v(s[v])));
-    return z;
+    return maps;
   }
 
   DeformResult solve(std::span<const Vec2> targets, std::span<const Vec2> initial) {
@@ -458,7 +478,9 @@ struct Deformer::Impl {
     } else {
       if (guess == InitialGuess::previous && previous.size() != rest.points.size()) guess = InitialGuess::automatic;
       if (guess == InitialGuess::automatic) {
-        if (opt.reference != Reference::none)
+        if (opt.method == Method::arap)
+          guess = InitialGuess::harmonic;
+        else if (opt.reference != Reference::none)
           guess = InitialGuess::rest;
         else if (opt.method == Method::paper && every_component_has(2))
           guess = InitialGuess::siiv;
@@ -473,7 +495,23 @@ struct Deformer::Impl {
         if (main.kind == SystemKind::siiv) {
           solve_system(main, rhs, tc, z);
         } else {
-          if (!init.valid) build_system(init, SystemKind::siiv);
+          if (!init.valid || init.kind != SystemKind::siiv) build_system(init, SystemKind::siiv);
+          solve_system(init, rhs, tc, z);
+        }
+      } else if (guess == InitialGuess::harmonic && iterative()) {
+        // The similarity fitted to the handles, plus the harmonic extension (cotangent Laplacian)
+        // of what the handles still lack: the global step with every element's map set to that
+        // similarity. A start that bends with the handles and is exact for a rigid motion of
+        // them; for arap one more solve with the factor it already has.
+        const std::vector<Affine2> maps = component_similarities(s_ref, targets);
+        L.resize(rest.faces.size());
+        for (std::size_t t = 0; t < rest.faces.size(); ++t) L[t] = maps[sz(component[sz(rest.faces[t][0])])].A;
+        std::fill(rhs.begin(), rhs.end(), Complex(0.0));
+        elastic.add_rhs(L, rhs, 1.0);
+        if (main.kind == SystemKind::arap) {
+          solve_system(main, rhs, tc, z);
+        } else {
+          if (!init.valid || init.kind != SystemKind::arap) build_system(init, SystemKind::arap);
           solve_system(init, rhs, tc, z);
         }
       } else {
@@ -546,11 +584,9 @@ struct Deformer::Impl {
     double E = local_step(u, targets);
     res.energy_history.push_back(E);
     const int depth = opt.anderson ? opt.anderson_depth : 0;
-    auto as_real = [N](std::vector<Complex>& v) { return Eigen::Map<Eigen::VectorXd>(reinterpret_cast<double*>(v.data()), N); };
-    std::vector<Complex> g(n), cand(n), fk, f_prev, g_prev;
+    std::vector<Complex> g(n), cand(n), f_prev, g_prev;
     Eigen::MatrixXd dF, dG, gram;
     if (depth > 0) {
-      fk.resize(n);
       f_prev.resize(n);
       g_prev.resize(n);
       dF.resize(N, depth);
@@ -566,24 +602,66 @@ struct Deformer::Impl {
       double E_new = 0.0;
       bool accepted = false;
       if (depth > 0) {
-        auto F = as_real(fk);
-        F = as_real(g) - as_real(u);
-        if (have_prev) {
-          dF.col(next_col) = F - as_real(f_prev);
-          dG.col(next_col) = as_real(g) - as_real(g_prev);
+        // Three fused passes over the n-vectors (threaded, summed in a fixed order): the residual
+        // F = g − u and the new difference columns; the Gram column and dFᵀF; the mixed iterate.
+        const int col = next_col;
+        const bool add = have_prev;
+        double* dfc = dF.col(col).data();
+        double* dgc = dG.col(col).data();
+        const double* gp = reinterpret_cast<const double*>(g.data());
+        const double* up = reinterpret_cast<const double*>(u.data());
+        double* fp = reinterpret_cast<double*>(f_prev.data());
+        double* gq = reinterpret_cast<double*>(g_prev.data());
+        detail::parallel_ranges(static_cast<std::size_t>(N), [&](std::size_t lo, std::size_t hi) {
+          for (std::size_t i = lo; i < hi; ++i) {
+            const double F = gp[i] - up[i];
+            if (add) {
+              dfc[i] = F - fp[i];
+              dgc[i] = gp[i] - gq[i];
+            }
+            fp[i] = F;
+            gq[i] = gp[i];
+          }
+        });
+        if (add) {
           cols = std::min(cols + 1, depth);
-          for (int k = 0; k < cols; ++k) gram(k, next_col) = gram(next_col, k) = dF.col(k).dot(dF.col(next_col));
           next_col = (next_col + 1) % depth;
         }
-        as_real(f_prev) = F;
-        as_real(g_prev) = as_real(g);
         have_prev = true;
         if (cols > 0) {
+          // sums[k] = dF_k · dF_col (the Gram column), sums[cols + k] = dF_k · F
+          const auto kc = static_cast<std::size_t>(cols);
+          const std::vector<double> sums = detail::parallel_chunk_sums(
+              static_cast<std::size_t>(N), 2 * kc, [&](std::size_t lo, std::size_t hi, double* acc) {
+                for (std::size_t k = 0; k < kc; ++k) {
+                  const double* dk = dF.col(static_cast<Eigen::Index>(k)).data();
+                  double a = 0.0, b = 0.0;
+                  for (std::size_t i = lo; i < hi; ++i) {
+                    a += dk[i] * dfc[i];
+                    b += dk[i] * fp[i];
+                  }
+                  acc[k] += a;
+                  acc[kc + k] += b;
+                }
+              });
+          for (std::size_t k = 0; k < kc; ++k) {
+            gram(static_cast<Eigen::Index>(k), col) = gram(col, static_cast<Eigen::Index>(k)) = sums[k];
+          }
+          Eigen::VectorXd dFtF(cols);
+          for (std::size_t k = 0; k < kc; ++k) dFtF[static_cast<Eigen::Index>(k)] = sums[kc + k];
           Eigen::MatrixXd Gm = gram.topLeftCorner(cols, cols);
           Gm.diagonal().array() += 1e-12 * Gm.diagonal().maxCoeff() + 1e-300;
-          const Eigen::VectorXd gamma = Gm.ldlt().solve(dF.leftCols(cols).transpose() * F);
+          const Eigen::VectorXd gamma = Gm.ldlt().solve(dFtF);
           if (gamma.allFinite()) {
-            as_real(cand) = as_real(g) - dG.leftCols(cols) * gamma;
+            double* cp = reinterpret_cast<double*>(cand.data());
+            detail::parallel_ranges(static_cast<std::size_t>(N), [&](std::size_t lo, std::size_t hi) {
+              for (std::size_t i = lo; i < hi; ++i) cp[i] = gp[i];
+              for (std::size_t k = 0; k < kc; ++k) {
+                const double* gk = dG.col(static_cast<Eigen::Index>(k)).data();
+                const double c = gamma[static_cast<Eigen::Index>(k)];
+                for (std::size_t i = lo; i < hi; ++i) cp[i] -= c * gk[i];
+              }
+            });
             E_new = local_step(cand, targets);
             accepted = std::isfinite(E_new) && E_new <= E;
           }

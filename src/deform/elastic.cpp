@@ -62,6 +62,31 @@ void ElasticTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, Elast
     }
     start_.push_back(pairs_.size());
   }
+  // The right-hand side row of vertex v is Σ_t L_t c_tv, c_tv = Σ_{pairs (v, j) of t} w e − Σ_{pairs (i, v)} w e.
+  const std::size_t nv = static_cast<std::size_t>(mesh.n_vertices());
+  gather_start_.assign(nv + 1, 0);
+  for (const Face& f : mesh.faces)
+    for (int k = 0; k < f.size(); ++k) ++gather_start_[sz(f[k]) + 1];
+  for (std::size_t v = 0; v < nv; ++v) gather_start_[v + 1] += gather_start_[v];
+  gather_elem_.assign(gather_start_.back(), 0);
+  gather_c_.assign(gather_start_.back(), Eigen::Vector2d::Zero());
+  {
+    std::vector<std::size_t> at(gather_start_.begin(), gather_start_.end() - 1);
+    for (std::size_t t = 0; t < mesh.faces.size(); ++t) {
+      const Face& f = mesh.faces[t];
+      for (int k = 0; k < f.size(); ++k) {
+        const std::size_t slot = at[sz(f[k])]++;
+        gather_elem_[slot] = static_cast<std::uint32_t>(t);
+        Eigen::Vector2d c = Eigen::Vector2d::Zero();
+        for (std::size_t q = start_[t]; q < start_[t + 1]; ++q) {
+          const ElasticPair& p = pairs_[q];
+          if (p.i == f[k]) c += p.w * vec(p.e);
+          if (p.j == f[k]) c -= p.w * vec(p.e);
+        }
+        gather_c_[slot] = c;
+      }
+    }
+  }
   c_inv_sqrt_.clear();
   c_det_sqrt_.clear();
   if (model_ != ElasticModel::area) return;
@@ -88,35 +113,36 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matr
   if (model_ == ElasticModel::area && stretch_.size() != m) stretch_.assign(m, 0.0);
   // Elements are independent; chunked sums keep the energy the same whatever the thread count.
   return parallel_chunk_sum(m, [&](std::size_t t) {
+    // An element has at most 6 pairs (a quad's); its edge vectors are read once.
+    const std::size_t k0 = start_[t], np = start_[t + 1] - k0;
+    Complex d[6];
+    for (std::size_t k = 0; k < np; ++k) d[k] = z[sz(pairs_[k0 + k].i)] - z[sz(pairs_[k0 + k].j)];
     Eigen::Matrix2d Lt;
     if (model_ == ElasticModel::rigid) {
       // R maximises Re(conj(R) Σ w b ā) over unit R: R = M/|M|, θ = atan2(Σ w a×b, Σ w a·b).
       Complex M = 0.0;
-      for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) {
-        const ElasticPair& p = pairs_[k];
-        M += p.w * (z[sz(p.i)] - z[sz(p.j)]) * std::conj(p.e);
-      }
+      for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * d[k] * std::conj(pairs_[k0 + k].e);
       const double len = std::sqrt(norm2(M));
       const Complex r = len > 0.0 ? M / len : Complex(1.0);
-      Lt << r.real(), -r.imag(), r.imag(), r.real();
+      L[t] << r.real(), -r.imag(), r.imag(), r.real();
+      double e = 0.0;
+      for (std::size_t k = 0; k < np; ++k) e += pairs_[k0 + k].w * norm2(d[k] - r * pairs_[k0 + k].e);
+      return e;
     } else {
       // min over det L = 1 of Σ w |b − L a|² = ‖L C^{1/2} − M C^{-1/2}‖² + const with
       // M = Σ w b aᵀ, C = Σ w a aᵀ: the nearest matrix of determinant sqrt(det C) to
       // M C^{-1/2} shares its (signed) singular vectors.
       Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
-      for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) {
-        const ElasticPair& p = pairs_[k];
-        M += p.w * vec(z[sz(p.i)] - z[sz(p.j)]) * vec(p.e).transpose();
-      }
+      for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * vec(d[k]) * vec(pairs_[k0 + k].e).transpose();
       // As a map of complex numbers G z = α z + β z̄: signed singular values |α| ± |β|, and the
       // singular frames are the phases of α and β, so the projection only rescales α and β.
       const Eigen::Matrix2d G = M * c_inv_sqrt_[t];
       const Complex alpha(0.5 * (G(0, 0) + G(1, 1)), 0.5 * (G(1, 0) - G(0, 1)));
       const Complex beta(0.5 * (G(0, 0) - G(1, 1)), 0.5 * (G(1, 0) + G(0, 1)));
       const double na = std::sqrt(norm2(alpha)), nb = std::sqrt(norm2(beta));
-      const double d = c_det_sqrt_[t];
+      const double det = c_det_sqrt_[t];
       // The previous local step's stretch starts Newton next to the root once iterates settle.
-      const double s1 = best_stretch(na + nb, na - nb, d, stretch_[t]), s2 = d / s1;
+      const double s1 = best_stretch(na + nb, na - nb, det, stretch_[t]), s2 = det / s1;
       stretch_[t] = s1;
       const Complex a2 = 0.5 * (s1 + s2) * (na > 0 ? alpha / na : Complex(1.0));
       const Complex b2 = nb > 0 ? 0.5 * (s1 - s2) * (beta / nb) : Complex(0.0);
@@ -126,27 +152,24 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matr
     }
     L[t] = Lt;
     double e = 0.0;
-    for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) {
-      const ElasticPair& p = pairs_[k];
-      const Eigen::Vector2d le = Lt * vec(p.e);
-      e += p.w * norm2((z[sz(p.i)] - z[sz(p.j)]) - Complex(le.x(), le.y()));
+    for (std::size_t k = 0; k < np; ++k) {
+      const Eigen::Vector2d le = Lt * vec(pairs_[k0 + k].e);
+      e += pairs_[k0 + k].w * norm2(d[k] - Complex(le.x(), le.y()));
     }
     return e;
   });
 }
 
 void ElasticTerm::add_rhs(std::span<const Eigen::Matrix2d> L, std::span<Complex> rhs, double scale) const {
-  const std::size_t m = n_elements();
-  for (std::size_t t = 0; t < m; ++t) {
-    const Eigen::Matrix2d Lt = scale * L[t];
-    for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) {
-      const ElasticPair& p = pairs_[k];
-      const Eigen::Vector2d le = p.w * (Lt * vec(p.e));
-      const Complex g(le.x(), le.y());
-      rhs[sz(p.i)] += g;
-      rhs[sz(p.j)] -= g;
+  // Gathered per vertex (rhs_v = Σ_t L_t c_tv): threads write disjoint rows, in a fixed order.
+  parallel_ranges(gather_start_.size() - 1, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t v = lo; v < hi; ++v) {
+      Eigen::Vector2d acc = Eigen::Vector2d::Zero();
+      for (std::size_t k = gather_start_[v]; k < gather_start_[v + 1]; ++k)
+        acc += L[gather_elem_[k]] * gather_c_[k];
+      rhs[v] += scale * Complex(acc.x(), acc.y());
     }
-  }
+  });
 }
 
 }  // namespace rigidsweep::detail

@@ -10,6 +10,7 @@
 
 #include "assembly.hpp"
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -40,6 +41,10 @@ public:
 private:
   std::vector<ElasticPair> pairs_;
   std::vector<std::size_t> start_;  // pairs of element t: [start_[t], start_[t+1])
+  // Right-hand side by vertex: entries [gather_start_[v], gather_start_[v+1]) are (t, c_tv).
+  std::vector<std::size_t> gather_start_;
+  std::vector<std::uint32_t> gather_elem_;
+  std::vector<Eigen::Vector2d> gather_c_;
   ElasticModel model_ = ElasticModel::rigid;
   // Area model: C_t = Σ w e eᵀ at rest, C_t^{-1/2}, and d_t = sqrt(det C_t) (see fit_maps).
   std::vector<Eigen::Matrix2d> c_inv_sqrt_;

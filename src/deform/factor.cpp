@@ -67,6 +67,12 @@ struct SparseFactor::Impl {
     common.supernodal = options.kind == FactorKind::supernodal   ? CHOLMOD_SUPERNODAL
                         : options.kind == FactorKind::simplicial ? CHOLMOD_SIMPLICIAL
                                                                  : CHOLMOD_AUTO;
+    // CHOLMOD's own switch (flops per factor entry ≥ 40) goes supernodal at a few thousand
+    // vertices on planar meshes. Measured here (docs/BENCHMARKS.md, "Factor kind"), the simplicial
+    // factor solves two right-hand sides 1.6–1.9× faster at every size, and factorises as fast up
+    // to about 300k vertices (flops / entry ≈ 220); only beyond does the supernodal factorisation
+    // win by enough to pay for its slower solves over a run of iterations.
+    common.supernodal_switch = options.supernodal_switch;
     common.final_ll = 1;
     switch (options.ordering) {
       case Ordering::automatic: break;
@@ -190,6 +196,7 @@ void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
 }
 
 bool SparseFactor::is_complex() const noexcept { return impl_->complex; }
+bool SparseFactor::is_supernodal() const noexcept { return impl_->L && impl_->L->is_super; }
 Eigen::Index SparseFactor::rows() const noexcept { return impl_->n; }
 double SparseFactor::factor_nonzeros() const noexcept { return impl_->L ? impl_->common.lnz : 0.0; }
 Eigen::Index SparseFactor::failed_column() const noexcept { return impl_->failed; }

@@ -33,4 +33,37 @@ double parallel_chunk_sum(std::size_t n, F&& f) {
   return e;
 }
 
+/// f(lo, hi) for consecutive ranges [lo, hi) covering [0, n), possibly concurrently.
+template <class F>
+void parallel_ranges(std::size_t n, F&& f) {
+  const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
+  if (chunks <= 1) {
+    f(std::size_t{0}, n);
+    return;
+  }
+  const auto nc = static_cast<long>(chunks);
+#pragma omp parallel for schedule(static)
+  for (long c = 0; c < nc; ++c) {
+    const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
+    f(lo, lo + parallel_chunk < n ? lo + parallel_chunk : n);
+  }
+}
+
+/// K sums at once: f(lo, hi, acc) adds its range's terms into acc[0..K); the partial sums are
+/// combined in chunk order, so the result does not depend on the number of threads.
+template <class F>
+std::vector<double> parallel_chunk_sums(std::size_t n, std::size_t k, F&& f) {
+  const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
+  std::vector<double> part(chunks * k, 0.0), out(k, 0.0);
+  const auto nc = static_cast<long>(chunks);
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (long c = 0; c < nc; ++c) {
+    const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
+    f(lo, lo + parallel_chunk < n ? lo + parallel_chunk : n, part.data() + static_cast<std::size_t>(c) * k);
+  }
+  for (std::size_t c = 0; c < chunks; ++c)
+    for (std::size_t j = 0; j < k; ++j) out[j] += part[c * k + j];
+  return out;
+}
+
 }  // namespace rigidsweep::detail

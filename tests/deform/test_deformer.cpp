@@ -134,6 +134,59 @@ TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   EXPECT_EQ(d.factorizations(), after_first);
 }
 
+TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndReachesTheSameMinimum) {
+  for (Elements kind : {Elements::triangles, Elements::quads}) {
+    const PolyMesh2 bar = make_bar(kind);
+    const auto h = test::bend_handles(bar, 90.0);
+    DeformOptions o;
+    o.method = Method::arap;
+    o.energy_tolerance = 1e-12;
+    o.move_tolerance = 1e-12;
+    o.initial = InitialGuess::rest;
+    const DeformResult from_rest = deform(bar, h, o);
+    o.initial = InitialGuess::harmonic;
+    const DeformResult from_harmonic = deform(bar, h, o);
+    o.initial = InitialGuess::automatic;
+    const DeformResult from_auto = deform(bar, h, o);
+    // energy_history[0] is the energy of the initial guess
+    EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
+    EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
+    EXPECT_EQ(from_harmonic.inverted_count, 0);
+    EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
+    EXPECT_EQ(from_auto.energy_history.front(), from_harmonic.energy_history.front());  // arap's default
+  }
+}
+
+TEST(Deformer, InitialGuessesOfDifferentSystemsShareOneDeformer) {
+  // paper's SIIV start and its harmonic start each need their own extra factor: switching between
+  // them on one Deformer rebuilds that factor and gives what a fresh Deformer gives.
+  const PolyMesh2 bar = make_bar(Elements::triangles);
+  const auto h = test::bend_handles(bar, 90.0);
+  std::vector<Index> v;
+  std::vector<Vec2> p;
+  for (const Handle& x : h) {
+    v.push_back(x.vertex);
+    p.push_back(x.position);
+  }
+  Deformer d(bar);
+  d.set_handles(v);
+  for (InitialGuess g : {InitialGuess::siiv, InitialGuess::harmonic, InitialGuess::siiv}) {
+    DeformOptions o = d.options();
+    o.initial = g;
+    d.set_options(o);
+    const DeformResult shared = d.solve(p);
+    Deformer fresh(bar, o);
+    fresh.set_handles(v);
+    const DeformResult alone = fresh.solve(p);
+    // The starts agree to round-off (the area model's Newton starts from the Deformer's last
+    // stretches, so later iterates may part within the stopping tolerances).
+    EXPECT_NEAR(shared.energy_history.front(), alone.energy_history.front(), 1e-12 * alone.energy_history.front())
+        << to_string(g);
+    EXPECT_NEAR(shared.energy, alone.energy, 1e-4 * alone.energy) << to_string(g);  // 4e-6 seen (harmonic)
+    EXPECT_EQ(shared.inverted_count, 0);
+  }
+}
+
 TEST(Deformer, SoftHandlesApproachTheirTargets) {
   const PolyMesh2 bar = make_bar(Elements::triangles);
   DeformOptions o;

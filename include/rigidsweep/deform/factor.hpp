@@ -16,7 +16,7 @@ using Complex = std::complex<double>;
 enum class Ordering { automatic, amd, metis, natural };
 
 enum class FactorKind {
-  automatic,   ///< CHOLMOD's choice: supernodal (BLAS) once the factor is dense enough to pay off
+  automatic,   ///< supernodal (BLAS) once the factor is dense enough to pay off (FactorOptions::supernodal_switch)
   supernodal,
   simplicial,  ///< no BLAS calls: fastest for small meshes, immune to BLAS-thread contention
 };
@@ -28,6 +28,10 @@ struct FactorOptions {
   /// it is. 1 by default: the supernodal kernels are small, and OpenBLAS threads spinning next to
   /// the deformer's own threads doubled the run time on 2 cores (docs/BENCHMARKS.md).
   int blas_threads = 1;
+  /// automatic kind: supernodal once the factorisation costs at least this many flops per
+  /// entry of L (CHOLMOD's own default is 40). 250 keeps planar meshes up to ~300k vertices
+  /// simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md).
+  double supernodal_switch = 250.0;
 };
 
 class SparseFactor {
@@ -48,6 +52,8 @@ public:
 
   bool is_complex() const noexcept;
   Eigen::Index rows() const noexcept;
+  /// Whether the last factorisation is supernodal (else simplicial).
+  bool is_supernodal() const noexcept;
   /// Entries of the factor L (after supernodal padding), for reporting.
   double factor_nonzeros() const noexcept;
   /// The failing column of the last factorize() that threw, or -1.
