@@ -514,6 +514,10 @@ struct Deformer::Impl {
           if (!init.valid || init.kind != SystemKind::arap) build_system(init, SystemKind::arap);
           solve_system(init, rhs, tc, z);
         }
+        // Near the corners where fixed and free boundary meet, the harmonic part can fold elements
+        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M); started there, arap stopped
+        // with 4 still inverted at 1M. Such a start falls back to the similarity alone.
+        if (count_invalid(z) > 0) z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
       } else {
         z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
       }
@@ -565,6 +569,23 @@ struct Deformer::Impl {
     res.stop_reason = StopReason::single_solve;
     res.converged = true;
     return finish(std::move(res), targets, t0, t1);
+  }
+
+  /// Elements not valid at z: the rule of quality/planar.hpp's is_valid_element (a non-positive
+  /// signed area; for quads any corner that is not strictly convex), on the complex positions.
+  Index count_invalid(std::span<const Complex> z) const {
+    auto cross = [](Complex a, Complex b) { return a.real() * b.imag() - a.imag() * b.real(); };
+    const double bad = detail::parallel_chunk_sum(rest.faces.size(), [&](std::size_t t) {
+      const Face& f = rest.faces[t];
+      const int m = f.size();
+      if (m == 3) return cross(z[sz(f[1])] - z[sz(f[0])], z[sz(f[2])] - z[sz(f[0])]) > 0.0 ? 0.0 : 1.0;
+      for (int k = 0; k < m; ++k) {
+        const Complex v = z[sz(f[k])];
+        if (!(cross(z[sz(f.next(k))] - v, z[sz(f.prev(k))] - v) > 0.0)) return 1.0;
+      }
+      return 0.0;
+    });
+    return static_cast<Index>(bad);
   }
 
   bool every_component_has(Index k) const {

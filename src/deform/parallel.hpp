@@ -8,6 +8,10 @@
 namespace rigidsweep::detail {
 
 inline constexpr std::size_t parallel_chunk = 4096;
+/// Fewer chunks than this run on the calling thread: waking (and then spinning) OpenMP's workers
+/// cost more than they saved on small meshes, e.g. 3.3 against 2.4 ms per arap iteration at 10k
+/// vertices on this 2-thread machine (docs/DEFORM.md).
+inline constexpr std::size_t parallel_min_chunks = 8;
 
 /// Σ_{i<n} f(i), f called once per i, possibly concurrently for different i.
 template <class F>
@@ -20,7 +24,7 @@ double parallel_chunk_sum(std::size_t n, F&& f) {
   }
   std::vector<double> part(chunks, 0.0);
   const auto nc = static_cast<long>(chunks);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (chunks >= parallel_min_chunks)
   for (long c = 0; c < nc; ++c) {
     const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
     const std::size_t hi = lo + parallel_chunk < n ? lo + parallel_chunk : n;
@@ -37,7 +41,7 @@ double parallel_chunk_sum(std::size_t n, F&& f) {
 template <class F>
 void parallel_ranges(std::size_t n, F&& f) {
   const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
-  if (chunks <= 1) {
+  if (chunks < parallel_min_chunks) {
     f(std::size_t{0}, n);
     return;
   }
@@ -56,7 +60,7 @@ std::vector<double> parallel_chunk_sums(std::size_t n, std::size_t k, F&& f) {
   const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
   std::vector<double> part(chunks * k, 0.0), out(k, 0.0);
   const auto nc = static_cast<long>(chunks);
-#pragma omp parallel for schedule(static) if (chunks > 1)
+#pragma omp parallel for schedule(static) if (chunks >= parallel_min_chunks)
   for (long c = 0; c < nc; ++c) {
     const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
     f(lo, lo + parallel_chunk < n ? lo + parallel_chunk : n, part.data() + static_cast<std::size_t>(c) * k);

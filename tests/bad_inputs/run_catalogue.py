@@ -55,13 +55,23 @@ class Ctx:
         return s.replace("{examples}", self.examples).replace("{files}", FILES).replace("{tmp}", self.tmp)
 
     def run(self, args, timeout=60, rlimit_mb=None):
+        # AddressSanitizer reserves terabytes of shadow address space, so an address-space limit
+        # would stop an ASan build before main(). Under ASan (the asan preset sets ASAN_OPTIONS)
+        # its allocator enforces the same bound instead: no single allocation above the limit.
+        env = None
+        asan = "ASAN_OPTIONS" in os.environ
+        if rlimit_mb and asan:
+            env = dict(os.environ)
+            env["ASAN_OPTIONS"] = (env["ASAN_OPTIONS"] + f":max_allocation_size_mb={rlimit_mb}"
+                                   ":allocator_may_return_null=1")
+
         def limit():
-            if rlimit_mb:
+            if rlimit_mb and not asan:
                 b = rlimit_mb * 1024 * 1024
                 resource.setrlimit(resource.RLIMIT_AS, (b, b))
         try:
             p = subprocess.run([self.cli, *args], cwd=self.tmp, capture_output=True, timeout=timeout,
-                               preexec_fn=limit)
+                               preexec_fn=limit, env=env)
         except subprocess.TimeoutExpired:
             raise Fail(f"no answer within {timeout} s (a hang?): {' '.join(args)}")
         return p.returncode, p.stdout.decode("utf-8", "replace"), p.stderr.decode("utf-8", "replace")

@@ -134,26 +134,33 @@ TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   EXPECT_EQ(d.factorizations(), after_first);
 }
 
-TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndReachesTheSameMinimum) {
+TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeOrFallsBackToIt) {
   for (Elements kind : {Elements::triangles, Elements::quads}) {
     const PolyMesh2 bar = make_bar(kind);
-    const auto h = test::bend_handles(bar, 90.0);
-    DeformOptions o;
-    o.method = Method::arap;
-    o.energy_tolerance = 1e-12;
-    o.move_tolerance = 1e-12;
-    o.initial = InitialGuess::rest;
-    const DeformResult from_rest = deform(bar, h, o);
-    o.initial = InitialGuess::harmonic;
-    const DeformResult from_harmonic = deform(bar, h, o);
-    o.initial = InitialGuess::automatic;
-    const DeformResult from_auto = deform(bar, h, o);
-    // energy_history[0] is the energy of the initial guess
-    EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
-    EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
-    EXPECT_EQ(from_harmonic.inverted_count, 0);
-    EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
-    EXPECT_EQ(from_auto.energy_history.front(), from_harmonic.energy_history.front());  // arap's default
+    for (double deg : {30.0, 90.0}) {
+      const auto h = test::bend_handles(bar, deg);
+      DeformOptions o;
+      o.method = Method::arap;
+      o.energy_tolerance = 1e-12;
+      o.move_tolerance = 1e-12;
+      o.initial = InitialGuess::rest;
+      const DeformResult from_rest = deform(bar, h, o);
+      o.initial = InitialGuess::harmonic;
+      const DeformResult from_harmonic = deform(bar, h, o);
+      o.initial = InitialGuess::automatic;
+      const DeformResult from_auto = deform(bar, h, o);
+      // energy_history[0] is the energy of the initial guess. At 30° the harmonic start is valid
+      // and far closer; at 90° it folds elements near the bar's corners, so the similarity
+      // start is used instead (docs/DEFORM.md, "Initial guess").
+      if (deg == 30.0)
+        EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
+      else
+        EXPECT_EQ(from_harmonic.energy_history.front(), from_rest.energy_history.front());
+      EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
+      EXPECT_EQ(from_harmonic.inverted_count, 0);
+      EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
+      EXPECT_EQ(from_auto.energy_history.front(), from_harmonic.energy_history.front());  // arap's default
+    }
   }
 }
 
