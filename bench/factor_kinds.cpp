@@ -25,16 +25,27 @@ namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// Lower triangle of the uniform Laplacian of the triangulated grid plus 1e-3 on the diagonal
-/// (positive definite, the pattern of the deformer's systems); complex: Hermitian edge values.
+/// Lower triangle of the uniform Laplacian of the triangulated bar (alternating diagonals, as
+/// bench_speed_vs_cgal's) plus 1e-3 on the diagonal: the pattern of the deformer's systems for
+/// the bend; complex: Hermitian edge values.
 template <class Scalar>
 Eigen::SparseMatrix<Scalar> grid_matrix(long vertices) {
   const auto ny = static_cast<Index>(std::max(1.0, std::round((std::sqrt(4.0 * static_cast<double>(vertices)) - 1.0) / 4.0)));
   const PolyMesh2 m = split_quads(make_grid(4 * ny, ny, Vec2(0, 0), Vec2(4, 1)), DiagonalRule::alternate);
-  const Index n = m.n_vertices();
+  // The bar's two ends are the handles of the bend: eliminated, as in the deformer's systems
+  // (AMD's fill moves by 45 % between the strip with and without its end columns).
+  std::vector<Index> id(static_cast<std::size_t>(m.n_vertices()), -1);
+  Index n = 0;
+  for (Index v = 0; v < m.n_vertices(); ++v) {
+    const double x = m.points[static_cast<std::size_t>(v)].x();
+    if (x > 1e-12 && x < 4.0 - 1e-12) id[static_cast<std::size_t>(v)] = n++;
+  }
   std::vector<std::pair<Index, Index>> edges;
   for (const Face& f : m.faces)
-    for (int k = 0; k < 3; ++k) edges.emplace_back(std::max(f[k], f.next(k)), std::min(f[k], f.next(k)));
+    for (int k = 0; k < 3; ++k) {
+      const Index a = id[static_cast<std::size_t>(f[k])], b = id[static_cast<std::size_t>(f.next(k))];
+      if (a >= 0 && b >= 0) edges.emplace_back(std::max(a, b), std::min(a, b));
+    }
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   std::vector<Eigen::Triplet<Scalar>> t;

@@ -67,12 +67,6 @@ struct SparseFactor::Impl {
     common.supernodal = options.kind == FactorKind::supernodal   ? CHOLMOD_SUPERNODAL
                         : options.kind == FactorKind::simplicial ? CHOLMOD_SIMPLICIAL
                                                                  : CHOLMOD_AUTO;
-    // CHOLMOD's own switch (flops per factor entry ≥ 40) goes supernodal at a few thousand
-    // vertices on planar meshes. Measured here (docs/BENCHMARKS.md, "Factor kind"), the simplicial
-    // factor solves two right-hand sides 1.6–1.9× faster at every size, and factorises as fast up
-    // to about 300k vertices (flops / entry ≈ 220); only beyond does the supernodal factorisation
-    // win by enough to pay for its slower solves over a run of iterations.
-    common.supernodal_switch = options.supernodal_switch;
     common.final_ll = 1;
     switch (options.ordering) {
       case Ordering::automatic: break;
@@ -127,6 +121,10 @@ struct SparseFactor::Impl {
                               std::memcmp(pattern_outer.data(), A.outerIndexPtr(), sizeof(int) * (n + 1)) == 0 &&
                               std::memcmp(pattern_inner.data(), A.innerIndexPtr(), sizeof(int) * A.nonZeros()) == 0;
     if (!same_pattern) {
+      // CHOLMOD's own switch (flops per factor entry ≥ 40) goes supernodal at a few thousand
+      // vertices on planar meshes; measured (bench_factor_kinds, docs/BENCHMARKS.md "Factor
+      // kinds"), simplicial solves are faster at every size, so the switch is set per type.
+      common.supernodal_switch = is_complex ? options.supernodal_switch : options.supernodal_switch_real;
       if (L) cholmod_free_factor(&L, &common);
       L = cholmod_analyze(&S, &common);
       if (!L || common.status < CHOLMOD_OK)

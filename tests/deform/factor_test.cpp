@@ -57,7 +57,7 @@ Outcome solve_with(FactorKind kind, double supernodal_switch, Index nx, Index ny
   const Eigen::SparseMatrix<Scalar> L = grid_system<Scalar>(nx, ny);
   FactorOptions o;
   o.kind = kind;
-  o.supernodal_switch = supernodal_switch;
+  if (supernodal_switch >= 0) o.supernodal_switch = o.supernodal_switch_real = supernodal_switch;  // else defaults
   SparseFactor f(o);
   f.factorize(L);
   const auto n = static_cast<std::size_t>(L.rows());
@@ -78,8 +78,8 @@ Outcome solve_with(FactorKind kind, double supernodal_switch, Index nx, Index ny
 
 TEST(SparseFactor, EveryKindSolvesTheSameRealAndComplexSystems) {
   for (FactorKind kind : {FactorKind::simplicial, FactorKind::supernodal, FactorKind::automatic}) {
-    const Outcome r = solve_with<double>(kind, 250.0, 120, 30);
-    const Outcome c = solve_with<Complex>(kind, 250.0, 120, 30);
+    const Outcome r = solve_with<double>(kind, -1.0, 120, 30);
+    const Outcome c = solve_with<Complex>(kind, -1.0, 120, 30);
     EXPECT_LT(r.residual, 1e-12) << static_cast<int>(kind);
     EXPECT_LT(c.residual, 1e-12) << static_cast<int>(kind);
     if (kind != FactorKind::automatic) {
@@ -93,10 +93,14 @@ TEST(SparseFactor, AutomaticKindFollowsTheFlopsPerEntrySwitch) {
   // 3.7k unknowns: a few tens of flops per entry of L, so supernodal only below that switch.
   const Outcome low = solve_with<double>(FactorKind::automatic, 0.0, 120, 30);
   const Outcome high = solve_with<double>(FactorKind::automatic, 1e30, 120, 30);
-  const Outcome dflt = solve_with<double>(FactorKind::automatic, FactorOptions{}.supernodal_switch, 120, 30);
+  const Outcome dflt = solve_with<double>(FactorKind::automatic, -1.0, 120, 30);
+  const Outcome dflt_c = solve_with<Complex>(FactorKind::automatic, -1.0, 120, 30);
   EXPECT_TRUE(low.supernodal);
   EXPECT_FALSE(high.supernodal);
-  EXPECT_FALSE(dflt.supernodal);  // the default keeps a mesh of this size simplicial
+  EXPECT_FALSE(dflt.supernodal);  // the defaults keep a mesh of this size simplicial
+  EXPECT_FALSE(dflt_c.supernodal);
+  const Outcome low_c = solve_with<Complex>(FactorKind::automatic, 0.0, 120, 30);
+  EXPECT_TRUE(low_c.supernodal);
   EXPECT_LT(low.residual, 1e-12);
   EXPECT_LT(high.residual, 1e-12);
 }

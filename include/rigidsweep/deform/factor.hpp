@@ -28,10 +28,14 @@ struct FactorOptions {
   /// it is. 1 by default: the supernodal kernels are small, and OpenBLAS threads spinning next to
   /// the deformer's own threads doubled the run time on 2 cores (docs/BENCHMARKS.md).
   int blas_threads = 1;
-  /// automatic kind: supernodal once the factorisation costs at least this many flops per
-  /// entry of L (CHOLMOD's own default is 40). 250 keeps planar meshes up to ~300k vertices
-  /// simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md).
+  /// automatic kind, complex matrices: supernodal once the factorisation costs at least this
+  /// many flops per entry of L (CHOLMOD's own default is 40). 250 keeps planar meshes up to
+  /// ~300k vertices simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md).
   double supernodal_switch = 250.0;
+  /// The same for real matrices, whose simplicial factorisation stays competitive for longer:
+  /// on the 1M-vertex bar (flops / entry 387) arap ran 19.3–20.8 s simplicial against
+  /// 20.1–22.8 s supernodal, its solves 150 ms against 225–260 ms.
+  double supernodal_switch_real = 1000.0;
 };
 
 class SparseFactor {
