@@ -515,8 +515,9 @@ struct Deformer::Impl {
           solve_system(init, rhs, tc, z);
         }
         // Near the corners where fixed and free boundary meet, the harmonic part can fold elements
-        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M); started there, arap stopped
-        // with 4 still inverted at 1M. Such a start falls back to the similarity alone.
+        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M). The iterations unfold them, but
+        // slowly: at 1M, 52 iterations against 38 from the similarity start. A folded harmonic start
+        // falls back to the similarity alone.
         if (count_invalid(z) > 0) z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
       } else {
         z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
@@ -616,6 +617,7 @@ struct Deformer::Impl {
     }
     bool have_prev = false;
     int cols = 0, next_col = 0;
+    int plateau_at = 0;  // first iteration at which the energy rule held with elements inverted
     res.stop_reason = StopReason::max_iterations;
     for (int it = 1; it <= opt.max_iterations; ++it) {
       global_rhs(rhs);
@@ -711,9 +713,17 @@ struct Deformer::Impl {
         break;
       }
       if (E_old - E <= opt.energy_tolerance * E_old) {
-        res.stop_reason = StopReason::small_decrease;
-        res.converged = true;
-        break;
+        // A plateau is not the end while elements are inverted: on the 1M bar bend the energy
+        // paused for ten iterations with 4 triangles folded, then fell on to the fold-free
+        // minimum. The extension is bounded: at most as many iterations again as had run when
+        // the rule first held.
+        const bool valid = count_invalid(u) == 0;
+        if (valid || (plateau_at > 0 && it >= 2 * plateau_at)) {
+          res.stop_reason = StopReason::small_decrease;
+          res.converged = true;
+          break;
+        }
+        if (plateau_at == 0) plateau_at = it;
       }
     }
     res.energy = E;

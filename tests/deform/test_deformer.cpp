@@ -164,6 +164,45 @@ TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeOrFallsBackToIt) {
   }
 }
 
+/// First iteration k ≥ 1 at which the relative energy decrease is ≤ tol (energy_history[0] is
+/// the start), or 0.
+int first_plateau(const DeformResult& r, double tol) {
+  for (std::size_t k = 1; k < r.energy_history.size(); ++k)
+    if (r.energy_history[k - 1] - r.energy_history[k] <= tol * r.energy_history[k - 1]) return static_cast<int>(k);
+  return 0;
+}
+
+TEST(Deformer, EnergyRuleWaitsWhileElementsAreInvertedButAtMostTwice) {
+  const PolyMesh2 bar = make_bar(Elements::triangles);
+  DeformOptions o;
+  o.method = Method::arap;
+  o.energy_tolerance = 1e-6;
+  o.move_tolerance = 0.0;
+  o.max_iterations = 1000;
+  // A mirrored right end: no fold-free map reaches it, so elements stay inverted.
+  std::vector<Handle> h;
+  for (Index v = 0; v < bar.n_vertices(); ++v) {
+    const Vec2& p = bar.points[static_cast<std::size_t>(v)];
+    if (p.x() < 1e-12) h.push_back({v, p});
+    if (p.x() > 4.0 - 1e-12) h.push_back({v, Vec2(p.x(), 1.0 - p.y())});
+  }
+  const DeformResult forced = deform(bar, h, o);
+  ASSERT_GT(forced.inverted_count, 0);
+  EXPECT_EQ(forced.stop_reason, StopReason::small_decrease);
+  const int k = first_plateau(forced, o.energy_tolerance);
+  ASSERT_GT(k, 0);
+  EXPECT_GE(forced.iterations, 2 * k);  // it went on past the first plateau...
+  // ...and stopped at the first plateau from 2k on
+  for (int j = 2 * k; j < forced.iterations; ++j)
+    EXPECT_GT(forced.energy_history[static_cast<std::size_t>(j) - 1] - forced.energy_history[static_cast<std::size_t>(j)],
+              o.energy_tolerance * forced.energy_history[static_cast<std::size_t>(j) - 1])
+        << j;
+  // Without inverted elements the first plateau ends the run.
+  const DeformResult bent = deform(bar, test::bend_handles(bar, 90.0), o);
+  ASSERT_EQ(bent.inverted_count, 0);
+  EXPECT_EQ(bent.iterations, first_plateau(bent, o.energy_tolerance));
+}
+
 TEST(Deformer, InitialGuessesOfDifferentSystemsShareOneDeformer) {
   // paper's SIIV start and its harmonic start each need their own extra factor: switching between
   // them on one Deformer rebuilds that factor and gives what a fresh Deformer gives.

@@ -33,8 +33,8 @@ struct FactorOptions {
   /// ~300k vertices simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md).
   double supernodal_switch = 250.0;
   /// The same for real matrices, whose simplicial factorisation stays competitive for longer:
-  /// on the 1M-vertex bar (flops / entry 387) arap ran 19.3–20.8 s simplicial against
-  /// 20.1–22.8 s supernodal, its solves 150 ms against 225–260 ms.
+  /// on the 1M-vertex bar (flops / entry 387) a 38-iteration arap run costs the same either way
+  /// (4–5 s more factorisation, solves 1.6× faster), and every further solve is cheaper.
   double supernodal_switch_real = 1000.0;
 };
 
