@@ -204,6 +204,10 @@ std::string read_text_file(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw IoError(fmt::format("cannot read '{}': it is a folder", path.string()));
   }
+  // /dev/zero or /dev/urandom would be read forever; pipes (a shell's <(...)) stay readable.
+  if (std::filesystem::is_character_file(path, ec) || std::filesystem::is_block_file(path, ec)) {
+    throw IoError(fmt::format("cannot read '{}': it is a device, not a file", path.string()));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw IoError(fmt::format("cannot open '{}': {}", path.string(), std::strerror(errno)));

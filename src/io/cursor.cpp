@@ -86,6 +86,10 @@ Cursor Cursor::open(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw IoError(fmt::format("cannot read '{}': it is a folder", path.string()));
   }
+  // /dev/zero or /dev/urandom would be read forever; pipes (a shell's <(...)) stay readable.
+  if (std::filesystem::is_character_file(path, ec) || std::filesystem::is_block_file(path, ec)) {
+    throw IoError(fmt::format("cannot read '{}': it is a device, not a file", path.string()));
+  }
   // One read of the whole file (istreambuf_iterator goes byte by byte).
   std::string data;
   in.seekg(0, std::ios::end);

@@ -115,6 +115,10 @@ def transform(data, steps):
 def make_file(ctx, name, spec, made):
     path = os.path.join(ctx.tmp, name)
     os.makedirs(os.path.dirname(path), exist_ok=True)
+    if isinstance(spec, dict) and "symlink" in spec:  # e.g. a name with an extension for /dev/zero
+        os.symlink(spec["symlink"], path)
+        made[name] = path
+        return
     if isinstance(spec, str):
         data = ctx.subst(spec).encode("utf-8")
     elif "lines" in spec:
@@ -164,6 +168,9 @@ def snapshot(root):
     for d, _, names in os.walk(root):
         for n in names:
             p = os.path.join(d, n)
+            if os.path.islink(p):  # a link (to /dev/zero, say) is compared by its target
+                files[os.path.relpath(p, root)] = ("link", os.readlink(p))
+                continue
             with open(p, "rb") as f:
                 files[os.path.relpath(p, root)] = f.read()
     return files
