@@ -515,10 +515,17 @@ struct Deformer::Impl {
           solve_system(init, rhs, tc, z);
         }
         // Near the corners where fixed and free boundary meet, the harmonic part can fold elements
-        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M). The iterations unfold them, but
-        // slowly: at 1M, 52 iterations against 38 from the similarity start. A folded harmonic start
-        // falls back to the similarity alone.
-        if (count_invalid(z) > 0) z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
+        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M), and the iterations unfold them
+        // slowly (1M: 52 iterations against 38 from the similarity start). The similarity start
+        // folds elements too, next to the handles it does not reach (94 and 3,000+ there), so the
+        // start that folds fewer is kept.
+        const Index folded = count_invalid(z);
+        if (folded > 0) {
+          std::vector<Complex> alt = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
+          if (opt.constraints == ConstraintMode::hard)
+            for (std::size_t h = 0; h < handles.size(); ++h) alt[sz(handles[h])] = tc[h];
+          if (count_invalid(alt) < folded) z = std::move(alt);
+        }
       } else {
         z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
       }

@@ -134,7 +134,7 @@ TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   EXPECT_EQ(d.factorizations(), after_first);
 }
 
-TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeOrFallsBackToIt) {
+TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndEndsAtTheSameMinimum) {
   for (Elements kind : {Elements::triangles, Elements::quads}) {
     const PolyMesh2 bar = make_bar(kind);
     for (double deg : {30.0, 90.0}) {
@@ -150,12 +150,9 @@ TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeOrFallsBackToIt) {
       o.initial = InitialGuess::automatic;
       const DeformResult from_auto = deform(bar, h, o);
       // energy_history[0] is the energy of the initial guess. At 30° the harmonic start is valid
-      // and far closer; at 90° it folds elements near the bar's corners, so the similarity
-      // start is used instead (docs/DEFORM.md, "Initial guess").
-      if (deg == 30.0)
-        EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
-      else
-        EXPECT_EQ(from_harmonic.energy_history.front(), from_rest.energy_history.front());
+      // and far closer; at 90° both starts fold elements and the one folding fewer is used
+      // (docs/DEFORM.md, "Initial guess"); either way the run ends at the same minimum.
+      if (deg == 30.0) EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
       EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
       EXPECT_EQ(from_harmonic.inverted_count, 0);
       EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
