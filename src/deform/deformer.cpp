@@ -421,6 +421,12 @@ struct Deformer::Impl {
     return z;
   }
 
+  /// InitialGuess::rest: the reference shape if one is used, else the rest shape moved by the
+  /// similarity of its handles.
+  std::vector<Complex> similarity_start(std::span<const Vec2> targets) const {
+    return opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
+  }
+
   /// Per component: the similarity taking the handles of shape s closest to their targets.
   std::vector<Affine2> component_similarities(std::span<const Complex> s, std::span<const Vec2> targets) const {
     std::vector<std::vector<Vec2>> from(sz(n_components)), to(sz(n_components));
@@ -517,17 +523,17 @@ struct Deformer::Impl {
         // Near the corners where fixed and free boundary meet, the harmonic part can fold elements
         // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M), and the iterations unfold them
         // slowly (1M: 52 iterations against 38 from the similarity start). The similarity start
-        // folds elements too, next to the handles it does not reach (94 and 3,000+ there), so the
-        // start that folds fewer is kept.
+        // folds elements too, next to the handles it does not reach (94 of 20k, 304 of 200k), so
+        // the start that folds fewer is kept.
         const Index folded = count_invalid(z);
         if (folded > 0) {
-          std::vector<Complex> alt = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
+          std::vector<Complex> alt = similarity_start(targets);
           if (opt.constraints == ConstraintMode::hard)
             for (std::size_t h = 0; h < handles.size(); ++h) alt[sz(handles[h])] = tc[h];
           if (count_invalid(alt) < folded) z = std::move(alt);
         }
       } else {
-        z = opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
+        z = similarity_start(targets);
       }
     }
     if (opt.constraints == ConstraintMode::hard)

@@ -13,30 +13,6 @@ inline constexpr std::size_t parallel_chunk = 4096;
 /// vertices on this 2-thread machine (docs/DEFORM.md).
 inline constexpr std::size_t parallel_min_chunks = 8;
 
-/// Σ_{i<n} f(i), f called once per i, possibly concurrently for different i.
-template <class F>
-double parallel_chunk_sum(std::size_t n, F&& f) {
-  const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
-  if (chunks <= 1) {
-    double e = 0.0;
-    for (std::size_t i = 0; i < n; ++i) e += f(i);
-    return e;
-  }
-  std::vector<double> part(chunks, 0.0);
-  const auto nc = static_cast<long>(chunks);
-#pragma omp parallel for schedule(static) if (chunks >= parallel_min_chunks)
-  for (long c = 0; c < nc; ++c) {
-    const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
-    const std::size_t hi = lo + parallel_chunk < n ? lo + parallel_chunk : n;
-    double e = 0.0;
-    for (std::size_t i = lo; i < hi; ++i) e += f(i);
-    part[static_cast<std::size_t>(c)] = e;
-  }
-  double e = 0.0;
-  for (double p : part) e += p;
-  return e;
-}
-
 /// f(lo, hi) for consecutive ranges [lo, hi) covering [0, n), possibly concurrently.
 template <class F>
 void parallel_ranges(std::size_t n, F&& f) {
@@ -68,6 +44,16 @@ std::vector<double> parallel_chunk_sums(std::size_t n, std::size_t k, F&& f) {
   for (std::size_t c = 0; c < chunks; ++c)
     for (std::size_t j = 0; j < k; ++j) out[j] += part[c * k + j];
   return out;
+}
+
+/// Σ_{i<n} f(i), f called once per i, possibly concurrently for different i.
+template <class F>
+double parallel_chunk_sum(std::size_t n, F&& f) {
+  return parallel_chunk_sums(n, 1, [&](std::size_t lo, std::size_t hi, double* acc) {
+    double e = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) e += f(i);
+    acc[0] += e;
+  })[0];
 }
 
 }  // namespace rigidsweep::detail
