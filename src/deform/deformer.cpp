@@ -16,6 +16,7 @@
 
 #include "complex_math.hpp"
 #include "elastic.hpp"
+#include "blas_threads.hpp"
 #include "igarashi.hpp"
 #include "parallel.hpp"
 #include "siiv.hpp"
@@ -450,6 +451,11 @@ struct Deformer::Impl {
     if (!initial.empty() && initial.size() != rest.points.size())
       throw InvalidInputError(fmt::format("the initial guess has {} positions for {} vertices", initial.size(),
                                           rest.points.size()));
+    // Held for the whole solve, not per CHOLMOD call: a restore between calls can wake OpenBLAS's
+    // worker, which then spins (sched_yield) beside the local step and the serial solve. 10k arap
+    // iterations: 2.2 ms with a guard per call, 1.6–2.0 ms with one per solve (perf still shows
+    // the worker spinning for the first ~0.1 s of a process, as OpenBLAS starts its threads).
+    const detail::BlasThreads blas(FactorOptions{}.blas_threads);
     if (opt.method == Method::igarashi) return solve_igarashi(targets);
     const auto t0 = Clock::now();
     DeformResult res;

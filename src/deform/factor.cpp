@@ -3,47 +3,13 @@
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/error.hpp>
 
-#include <dlfcn.h>
-
 #include <cstring>
 
+#include "blas_threads.hpp"
+
 namespace rigidsweep {
-namespace {
 
-/// Sets OpenBLAS's thread count for the lifetime of the guard, if the BLAS in the process is
-/// OpenBLAS (looked up at run time: any other BLAS, or none, is left alone).
-class BlasThreads {
-public:
-  explicit BlasThreads(int n) {
-    if (n <= 0 || !api().set || !api().get) return;
-    previous_ = api().get();
-    if (previous_ != n) api().set(n);
-    else previous_ = 0;
-  }
-  ~BlasThreads() {
-    if (previous_ > 0) api().set(previous_);
-  }
-  BlasThreads(const BlasThreads&) = delete;
-  BlasThreads& operator=(const BlasThreads&) = delete;
-
-private:
-  struct Api {
-    void (*set)(int) = nullptr;
-    int (*get)() = nullptr;
-  };
-  static const Api& api() {
-    static const Api a = [] {
-      Api r;
-      r.set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-      r.get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-      return r;
-    }();
-    return a;
-  }
-  int previous_ = 0;
-};
-
-}  // namespace
+using detail::BlasThreads;
 
 struct SparseFactor::Impl {
   FactorOptions options;
