@@ -1,30 +1,39 @@
 #include "assembly.hpp"
 
 #include <algorithm>
-#include <cstdint>
 
 namespace rigidsweep::detail {
 
 void FacePattern::build(const PolyMesh2& mesh) {
+  // Bucketed by column (a counting sort), then each column's few rows sorted and deduplicated:
+  // linear in the faces, where one sort of all (column, row) keys was 0.6 s at 1M vertices.
   n_ = mesh.n_vertices();
-  std::vector<std::uint64_t> keys;  // (column << 32) | row
-  keys.reserve(mesh.faces.size() * 10 + static_cast<std::size_t>(n_));
-  for (Index v = 0; v < n_; ++v) keys.push_back((std::uint64_t(std::uint32_t(v)) << 32) | std::uint32_t(v));
-  for (const Face& f : mesh.faces) {
-    const int k = f.size();
-    for (int a = 0; a < k; ++a)
-      for (int b = 0; b < k; ++b)
-        if (f[a] > f[b]) keys.push_back((std::uint64_t(std::uint32_t(f[b])) << 32) | std::uint32_t(f[a]));
+  const auto n = static_cast<std::size_t>(n_);
+  std::vector<int> count(n + 1, 0);
+  auto for_pairs = [&](auto&& emit) {
+    for (const Face& f : mesh.faces) {
+      const int k = f.size();
+      for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b)
+          if (f[a] > f[b]) emit(static_cast<std::size_t>(f[b]), static_cast<int>(f[a]));
+    }
+  };
+  for (std::size_t c = 0; c < n; ++c) count[c + 1] = 1;  // the diagonal
+  for_pairs([&](std::size_t c, int) { ++count[c + 1]; });
+  for (std::size_t c = 0; c < n; ++c) count[c + 1] += count[c];
+  std::vector<int> rows(static_cast<std::size_t>(count[n]));
+  std::vector<int> at(count.begin(), count.end() - 1);
+  for (std::size_t c = 0; c < n; ++c) rows[static_cast<std::size_t>(at[c]++)] = static_cast<int>(c);
+  for_pairs([&](std::size_t c, int r) { rows[static_cast<std::size_t>(at[c]++)] = r; });
+  outer_.assign(n + 1, 0);
+  inner_.clear();
+  inner_.reserve(rows.size());
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto lo = rows.begin() + count[c], hi = rows.begin() + count[c + 1];
+    std::sort(lo, hi);  // the diagonal (row c, the smallest) comes first
+    inner_.insert(inner_.end(), lo, std::unique(lo, hi));
+    outer_[c + 1] = static_cast<int>(inner_.size());
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  outer_.assign(static_cast<std::size_t>(n_) + 1, 0);
-  inner_.resize(keys.size());
-  for (std::size_t k = 0; k < keys.size(); ++k) {
-    ++outer_[static_cast<std::size_t>(keys[k] >> 32) + 1];
-    inner_[k] = static_cast<int>(keys[k] & 0xffffffffu);
-  }
-  for (std::size_t c = 0; c < static_cast<std::size_t>(n_); ++c) outer_[c + 1] += outer_[c];
 }
 
 }  // namespace rigidsweep::detail
