@@ -46,4 +46,18 @@ inline std::vector<Handle> bend_handles(const PolyMesh2& bar, double deg) {
   return h;
 }
 
+/// Handles split into the vertex list and the target list a Deformer takes.
+struct SplitHandles {
+  std::vector<Index> vertices;
+  std::vector<Vec2> targets;
+};
+inline SplitHandles split(const std::vector<Handle>& h) {
+  SplitHandles s;
+  for (const Handle& x : h) {
+    s.vertices.push_back(x.vertex);
+    s.targets.push_back(x.position);
+  }
+  return s;
+}
+
 }  // namespace rigidsweep::test

@@ -215,12 +215,7 @@ TEST(Baselines, IgarashiRigidMotionOfAllHandlesGivesThatMotion) {
 TEST(Baselines, IgarashiMovingHandlesReusesBothFactorisations) {
   const PolyMesh2 bar = make_bar(Elements::mixed);
   const auto h = test::bend_handles(bar, 90.0);
-  std::vector<Index> v;
-  std::vector<Vec2> p;
-  for (const Handle& x : h) {
-    v.push_back(x.vertex);
-    p.push_back(x.position);
-  }
+  auto [v, p] = test::split(h);
   Deformer d(bar, with(Method::igarashi));
   d.set_handles(v);
   const DeformResult first = d.solve(p);

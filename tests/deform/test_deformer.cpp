@@ -110,12 +110,7 @@ INSTANTIATE_TEST_SUITE_P(Elements, BarTest, ::testing::Values(Elements::triangle
 TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   const PolyMesh2 bar = make_bar(Elements::triangles);
   const auto h = test::bend_handles(bar, 90.0);
-  std::vector<Index> v;
-  std::vector<Vec2> p;
-  for (const Handle& x : h) {
-    v.push_back(x.vertex);
-    p.push_back(x.position);
-  }
+  auto [v, p] = test::split(h);
   Deformer d(bar);
   d.set_handles(v);
   d.solve(p);
@@ -152,7 +147,9 @@ TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndEndsAtTheSameMinimum) {
       // energy_history[0] is the energy of the initial guess. At 30° the harmonic start is valid
       // and far closer; at 90° both starts fold elements and the one folding fewer is used
       // (docs/DEFORM.md, "Initial guess"); either way the run ends at the same minimum.
-      if (deg == 30.0) EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
+      if (deg == 30.0) {
+        EXPECT_LT(from_harmonic.energy_history.front(), 0.5 * from_rest.energy_history.front());
+      }
       EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
       EXPECT_EQ(from_harmonic.inverted_count, 0);
       EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
@@ -205,12 +202,7 @@ TEST(Deformer, InitialGuessesOfDifferentSystemsShareOneDeformer) {
   // them on one Deformer rebuilds that factor and gives what a fresh Deformer gives.
   const PolyMesh2 bar = make_bar(Elements::triangles);
   const auto h = test::bend_handles(bar, 90.0);
-  std::vector<Index> v;
-  std::vector<Vec2> p;
-  for (const Handle& x : h) {
-    v.push_back(x.vertex);
-    p.push_back(x.position);
-  }
+  auto [v, p] = test::split(h);
   Deformer d(bar);
   d.set_handles(v);
   for (InitialGuess g : {InitialGuess::siiv, InitialGuess::harmonic, InitialGuess::siiv}) {
