@@ -9,6 +9,11 @@
 #include <string_view>
 #include <vector>
 
+// Set by apps/CMakeLists.txt from the project version; the fallback is for builds outside it.
+#ifndef RIGIDSWEEP_VERSION
+#define RIGIDSWEEP_VERSION "0.1.0"
+#endif
+
 namespace rigidsweep::cli {
 
 // ---- interruption ----------------------------------------------------------------------------

@@ -18,10 +18,6 @@
 #include "cli_common.hpp"
 #include "subcommands.hpp"
 
-#ifndef RIGIDSWEEP_VERSION
-#define RIGIDSWEEP_VERSION "0.1.0"
-#endif
-
 namespace rigidsweep::cli {
 namespace {
 

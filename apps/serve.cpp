@@ -30,10 +30,6 @@
 // Last: it brings <resolv.h>, whose `_res` macro breaks Eigen's headers if they come after it.
 #include <httplib.h>
 
-#ifndef RIGIDSWEEP_VERSION
-#define RIGIDSWEEP_VERSION "0.1.0"
-#endif
-
 namespace rigidsweep::cli {
 namespace {
 
