@@ -338,7 +338,7 @@ void add_deform_command(CLI::App& app) {
                   "Elastic term of the paper method: area (area-preserving fit) | rigid (rotations)")
       ->capture_default_str()
       ->group(group);
-  sub->add_option("--initial", args->initial, "Initial guess: auto (arap: harmonic; paper: siiv) | siiv | harmonic | rest | previous")
+  sub->add_option("--initial", args->initial, "Initial guess: auto (arap: guided; paper: siiv) | siiv | harmonic | guided | rest | previous")
       ->capture_default_str()
       ->group(group);
   sub->add_flag("--quad-diagonals", args->quad_diagonals,

@@ -152,7 +152,8 @@ long count_inverted(const PolyMesh2& mesh, std::span<const Vec2> x) {
 
 // ---- rigidsweep ------------------------------------------------------------------------------
 
-Figures run_rigidsweep(Method method, const fs::path& in, const fs::path& out) {
+Figures run_rigidsweep(Method method, const fs::path& in, const fs::path& out,
+                       InitialGuess initial = InitialGuess::automatic) {
   Figures r;
   const auto t_job = Clock::now();
   PolyMesh2 mesh = read_poly_mesh(in);
@@ -160,9 +161,19 @@ Figures run_rigidsweep(Method method, const fs::path& in, const fs::path& out) {
   const auto handles = bar_case::bend(mesh);
   DeformOptions o;
   o.method = method;
+  o.initial = initial;
   o.energy_tolerance = energy_tolerance;
   o.max_iterations = max_iterations;
   o.move_tolerance = 0.0;  // the energy rule alone, as CGAL's
+  // Time per iteration from the callback's clock: the mean interval between the ends of
+  // consecutive iterations, so the checks after the last one (inverted elements, area ratios)
+  // are not spread over a run of few iterations.
+  std::vector<Clock::time_point> ends;
+  ends.reserve(static_cast<std::size_t>(max_iterations) + 1);
+  o.on_iteration = [&ends](const IterationInfo&) {
+    ends.push_back(Clock::now());
+    return true;
+  };
   const auto t0 = Clock::now();
   const DeformResult d = deform(mesh, handles, o);
   r.total = seconds_since(t0);
@@ -179,7 +190,9 @@ Figures run_rigidsweep(Method method, const fs::path& in, const fs::path& out) {
                                                          : to_string(d.stop_reason));
   r.setup = d.setup_seconds;
   r.iterations = d.iterations;
-  r.iter = d.solve_seconds / std::max(d.iterations, 1);
+  r.iter = ends.size() >= 2 ? std::chrono::duration<double>(ends.back() - ends.front()).count() /
+                                  static_cast<double>(ends.size() - 1)
+                            : d.solve_seconds / std::max(d.iterations, 1);
   r.solves = d.linear_solves;
   r.solve = d.linear_solve_seconds / std::max(d.linear_solves, 1);
   r.inverted = count_inverted(mesh, d.positions);
@@ -389,10 +402,10 @@ void print_row(long n, std::string_view name, const Figures& r) {
     g_markdown.push_back(
         fmt::format("| {} | {} | failed: {} | | | | | | | | | | | {:.0f} |", n, name, r.error, r.peak_mib));
   if (!r.ok) {
-    fmt::print("  {:<20} FAILED: {} (peak {:.0f} MiB)\n", name, r.error, r.peak_mib);
+    fmt::print("  {:<25} FAILED: {} (peak {:.0f} MiB)\n", name, r.error, r.peak_mib);
     return;
   }
-  fmt::print("  {:<20} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9.0f}\n", name,
+  fmt::print("  {:<25} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9.0f}\n", name,
              r.form, num(r.setup, 3), num(r.factor, 3), num(1e3 * r.iter, 2), r.iterations, r.stop,
              num(1e3 * r.solve, 2), num(r.iter / r.solve, 2), num(r.total, 2), num(r.whole, 2), r.inverted,
              r.peak_mib);
@@ -499,11 +512,14 @@ int main(int argc, char** argv) {
     const bool with_cgal = counts[0] <= skip_cgal_above;
     const bool check = counts[0] <= check_up_to;
     fmt::print("\n== {} vertices, {} triangles, {} handle vertices ==\n", counts[0], counts[1], counts[2]);
-    fmt::print("  {:<20} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9}\n", "tool",
+    fmt::print("  {:<25} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9}\n", "tool",
                "form/solver", "setup s", "factor s", "iter ms", "iters", "stop", "solve ms", "iter/solve",
                "total s", "job s", "inverted", "peak MiB");
     const Figures paper = in_child([&] { return run_rigidsweep(Method::paper, in, out); });
     print_row(counts[0], "rigidsweep paper", paper);
+    // The paper's method from arap's start (docs/DEFORM.md, "Initial guess"): its own factor only.
+    const Figures guided = in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
+    print_row(counts[0], "rigidsweep paper, guided", guided);
     const Figures arap = in_child([&] { return run_rigidsweep(Method::arap, in, out); });
     print_row(counts[0], "rigidsweep arap", arap);
     Figures orig, sre;
@@ -524,11 +540,12 @@ int main(int argc, char** argv) {
     else
       fmt::print("  bare solve FAILED: {}\n", bare.error);
     if (paper.ok && arap.ok && bare.ok)
-      fmt::print("  rigidsweep per iteration / bare solve: paper {:.2f}, arap {:.2f}\n",
-                 paper.iter / bare.solve, arap.iter / bare.solve);
+      fmt::print("  rigidsweep per iteration / bare solve: paper {:.2f}, paper guided {:.2f}, arap {:.2f}\n",
+                 paper.iter / bare.solve, guided.iter / bare.solve, arap.iter / bare.solve);
     if (with_cgal) {
       fmt::print("  ratios CGAL / rigidsweep:\n");
       print_ratio("ORIGINAL_ARAP", orig, "paper", paper);
+      print_ratio("ORIGINAL_ARAP", orig, "paper (guided start)", guided);
       print_ratio("ORIGINAL_ARAP", orig, "arap", arap);
       print_ratio("SRE_ARAP", sre, "paper", paper);
       print_ratio("SRE_ARAP", sre, "arap", arap);

@@ -117,7 +117,7 @@ const std::vector<OptionSpec>& option_specs() {
       {"elastic", "elastic term of the paper method: area (area-preserving fit) | rigid (rotations)",
        [](DeformOptions& o, py::handle v) { o.elastic_model = parse_elastic_model(string_of(v, "elastic")); },
        [](const DeformOptions& o) { return name_object(o.elastic_model); }},
-      {"initial", "initial guess: auto | siiv | harmonic | rest | previous (the Deformer's last result)",
+      {"initial", "initial guess: auto | siiv | harmonic | guided | rest | previous (the Deformer's last result)",
        [](DeformOptions& o, py::handle v) { o.initial = parse_initial_guess(string_of(v, "initial")); },
        [](const DeformOptions& o) { return name_object(o.initial); }},
       {"quad_diagonals", "SIIV on quads also ties each corner to its diagonal vertex",

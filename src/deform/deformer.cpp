@@ -491,7 +491,7 @@ struct Deformer::Impl {
       if (guess == InitialGuess::previous && previous.size() != rest.points.size()) guess = InitialGuess::automatic;
       if (guess == InitialGuess::automatic) {
         if (opt.method == Method::arap)
-          guess = InitialGuess::harmonic;
+          guess = InitialGuess::guided;
         else if (opt.reference != Reference::none)
           guess = InitialGuess::rest;
         else if (opt.method == Method::paper && every_component_has(2))
@@ -510,6 +510,13 @@ struct Deformer::Impl {
           if (!init.valid || init.kind != SystemKind::siiv) build_system(init, SystemKind::siiv);
           solve_system(init, rhs, tc, z);
         }
+      } else if (guess == InitialGuess::guided && iterative()) {
+        // The global step of the method's own system with every element's map (and, in the
+        // local/global form, every corner's similarity) taken from the field of similarities the
+        // handle groups give: two solves with the factor it already has.
+        guided_maps(targets, rhs);
+        global_rhs(rhs);
+        solve_system(main, rhs, tc, z);
       } else if (guess == InitialGuess::harmonic && iterative()) {
         // The similarity fitted to the handles, plus the harmonic extension (cotangent Laplacian)
         // of what the handles still lack: the global step with every element's map set to that
@@ -526,11 +533,15 @@ struct Deformer::Impl {
           if (!init.valid || init.kind != SystemKind::arap) build_system(init, SystemKind::arap);
           solve_system(init, rhs, tc, z);
         }
-        // Near the corners where fixed and free boundary meet, the harmonic part can fold elements
-        // (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M), and the iterations unfold them
-        // slowly (1M: 52 iterations against 38 from the similarity start). The similarity start
-        // folds elements too, next to the handles it does not reach (94 of 20k, 304 of 200k), so
-        // the start that folds fewer is kept.
+      } else {
+        z = similarity_start(targets);
+      }
+      // Either start can fold elements: the harmonic one near the corners where fixed and free
+      // boundary meet (on the 90° bar bend: 92 of 20k triangles, 9,070 of 2M), which the
+      // iterations unfold slowly (1M: 52 iterations against 38 from the similarity start). The
+      // similarity start folds elements too, next to the handles it does not reach (94 of 20k, 304
+      // of 200k), so the start that folds fewer is kept.
+      if ((guess == InitialGuess::guided || guess == InitialGuess::harmonic) && iterative()) {
         const Index folded = count_invalid(z);
         if (folded > 0) {
           std::vector<Complex> alt = similarity_start(targets);
@@ -538,8 +549,6 @@ struct Deformer::Impl {
             for (std::size_t h = 0; h < handles.size(); ++h) alt[sz(handles[h])] = tc[h];
           if (count_invalid(alt) < folded) z = std::move(alt);
         }
-      } else {
-        z = similarity_start(targets);
       }
     }
     if (opt.constraints == ConstraintMode::hard)
@@ -589,6 +598,88 @@ struct Deformer::Impl {
     res.stop_reason = StopReason::single_solve;
     res.converged = true;
     return finish(std::move(res), targets, t0, t1);
+  }
+
+  /// InitialGuess::guided (after Zayer et al. 2005, "harmonic guidance"): the handles are split
+  /// into groups joined by element edges, a similarity is fitted to each group of two or more,
+  /// and its complex logarithm relative to the component's similarity is extended over the mesh
+  /// by one solve of the main system (the handles' values as Dirichlet data; for arap that is the
+  /// harmonic extension). Element t gets the similarity of the mean logarithm over its vertices
+  /// (into L), a SIIV corner that of its three vertices (into S, local/global form). A rigid
+  /// motion of all handles gives every group the component's rotation, so the start is then
+  /// that motion.
+  void guided_maps(std::span<const Vec2> targets, std::vector<Complex>& work) {
+    const std::size_t nh = handles.size();
+    std::vector<std::size_t> parent(nh);
+    std::iota(parent.begin(), parent.end(), std::size_t{0});
+    auto find = [&](std::size_t a) {
+      while (parent[a] != a) a = parent[a] = parent[parent[a]];
+      return a;
+    };
+    for (const Face& f : rest.faces)
+      for (int k = 0; k < f.size(); ++k) {
+        const Index a = handle_slot[sz(f[k])], b = handle_slot[sz(f.next(k))];
+        if (a >= 0 && b >= 0) parent[find(sz(a))] = find(sz(b));
+      }
+    std::vector<Complex> s_mean(nh, 0.0), p_mean(nh, 0.0), cross(nh, 0.0);
+    std::vector<double> count(nh, 0.0), spread(nh, 0.0);
+    for (std::size_t h = 0; h < nh; ++h) {
+      const std::size_t g = find(h);
+      s_mean[g] += s_ref[sz(handles[h])];
+      p_mean[g] += to_c(targets[h]);
+      count[g] += 1.0;
+    }
+    for (std::size_t g = 0; g < nh; ++g)
+      if (count[g] > 0.0) {
+        s_mean[g] /= count[g];
+        p_mean[g] /= count[g];
+      }
+    for (std::size_t h = 0; h < nh; ++h) {
+      const std::size_t g = find(h);
+      const Complex a = s_ref[sz(handles[h])] - s_mean[g];
+      cross[g] += std::conj(a) * (to_c(targets[h]) - p_mean[g]);
+      spread[g] += norm2(a);
+    }
+    const std::vector<Affine2> comp = component_similarities(s_ref, targets);
+    std::vector<Complex> base(comp.size());
+    for (std::size_t c = 0; c < comp.size(); ++c) base[c] = {comp[c].A(0, 0), comp[c].A(1, 0)};
+    std::vector<Complex> delta(nh, 0.0);  // log of the group's similarity over the component's
+    for (std::size_t h = 0; h < nh; ++h) {
+      const std::size_t g = find(h);
+      const Complex bc = base[sz(component[sz(handles[h])])];
+      // A group of coincident points (or a single one) fixes no rotation: it follows its component.
+      if (count[g] < 2.0 || !(spread[g] > 1e-24 * diag * diag * count[g]) || bc == 0.0) continue;
+      const Complex ag = cross[g] / spread[g];
+      if (ag == 0.0) continue;
+      delta[h] = std::log(ag / bc);
+    }
+    std::vector<Complex> d(s_ref.size());
+    std::fill(work.begin(), work.end(), Complex(0.0));
+    solve_system(main, work, delta, d);
+    // The similarity of a set of vertices: the component's times exp(mean of d).
+    auto map_of = [&](auto&& vertices, int m) {
+      Complex sum = 0.0;
+      for (int k = 0; k < m; ++k) sum += d[sz(vertices(k))];
+      return base[sz(component[sz(vertices(0))])] * std::exp(sum / static_cast<double>(m));
+    };
+    L.resize(rest.faces.size());
+    detail::parallel_ranges(rest.faces.size(), [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t t = lo; t < hi; ++t) {
+        const Face& f = rest.faces[t];
+        const Complex a = map_of([&](int k) { return f[k]; }, f.size());
+        L[t] << a.real(), -a.imag(), a.imag(), a.real();
+      }
+    });
+    if (main.kind == SystemKind::paper_local_global) {
+      S.resize(siiv.size());
+      detail::parallel_ranges(siiv.size(), [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+          const detail::SiivCorner& q = siiv.corner(i);
+          const Index vab[3] = {q.v, q.a, q.b};
+          S[i] = map_of([&](int k) { return vab[k]; }, 3);
+        }
+      });
+    }
   }
 
   /// Elements not valid at z: the rule of quality/planar.hpp's is_valid_element (a non-positive

@@ -29,9 +29,10 @@ constexpr Names<Formulation, 3> formulation_names{{{Formulation::automatic, "aut
 constexpr Names<ElasticWeights, 2> weight_names{
     {{ElasticWeights::cotangent, "cotangent"}, {ElasticWeights::uniform, "uniform"}}};
 constexpr Names<ElasticModel, 2> model_names{{{ElasticModel::area, "area"}, {ElasticModel::rigid, "rigid"}}};
-constexpr Names<InitialGuess, 5> initial_names{{{InitialGuess::automatic, "auto"},
+constexpr Names<InitialGuess, 6> initial_names{{{InitialGuess::automatic, "auto"},
                                                 {InitialGuess::siiv, "siiv"},
                                                 {InitialGuess::harmonic, "harmonic"},
+                                                {InitialGuess::guided, "guided"},
                                                 {InitialGuess::rest, "rest"},
                                                 {InitialGuess::previous, "previous"}}};
 constexpr Names<StopReason, 5> stop_names{{{StopReason::small_move, "small-move"},

@@ -41,6 +41,7 @@ public:
   void add_local_global_rhs(std::span<const Complex> S, std::span<Complex> rhs, double scale) const;
 
   std::size_t size() const noexcept { return corners_.size(); }
+  const SiivCorner& corner(std::size_t i) const noexcept { return corners_[i]; }
 
 private:
   std::vector<SiivCorner> corners_;

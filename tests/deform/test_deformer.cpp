@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <rigidsweep/deform/deformer.hpp>
 #include <rigidsweep/error.hpp>
@@ -142,8 +143,6 @@ TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndEndsAtTheSameMinimum) {
       const DeformResult from_rest = deform(bar, h, o);
       o.initial = InitialGuess::harmonic;
       const DeformResult from_harmonic = deform(bar, h, o);
-      o.initial = InitialGuess::automatic;
-      const DeformResult from_auto = deform(bar, h, o);
       // energy_history[0] is the energy of the initial guess. At 30° the harmonic start is valid
       // and far closer; at 90° both starts fold elements and the one folding fewer is used
       // (docs/DEFORM.md, "Initial guess"); either way the run ends at the same minimum.
@@ -153,9 +152,133 @@ TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndEndsAtTheSameMinimum) {
       EXPECT_NEAR(from_harmonic.energy, from_rest.energy, 1e-8 * from_rest.energy);
       EXPECT_EQ(from_harmonic.inverted_count, 0);
       EXPECT_LT(from_harmonic.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
-      EXPECT_EQ(from_auto.energy_history.front(), from_harmonic.energy_history.front());  // arap's default
     }
   }
+}
+
+/// The start alone: no iteration runs, so the positions are the initial guess.
+DeformResult start_of(const PolyMesh2& mesh, const std::vector<Handle>& h, DeformOptions o, InitialGuess g) {
+  o.initial = g;
+  o.max_iterations = 0;
+  return deform(mesh, h, o);
+}
+
+TEST(Deformer, GuidedStartBendsWithEachHandleGroupWithoutFolding) {
+  // The bar's two ends are two groups of handles, the right one turned by the bend angle: the
+  // guided start interpolates the turn along the bar, where the harmonic and similarity starts
+  // give every element one rotation.
+  for (Elements kind : {Elements::triangles, Elements::quads}) {
+    const PolyMesh2 bar = make_bar(kind);
+    for (double deg : {90.0, 180.0}) {
+      const auto h = test::bend_handles(bar, deg);
+      for (Method m : {Method::arap, Method::paper}) {
+        DeformOptions o;
+        o.method = m;
+        const std::string what = fmt::format("{} {}° {}", kind == Elements::triangles ? "tri" : "quad", deg, to_string(m));
+        const DeformResult guided = start_of(bar, h, o, InitialGuess::guided);
+        const DeformResult harmonic = start_of(bar, h, o, InitialGuess::harmonic);
+        const DeformResult rest = start_of(bar, h, o, InitialGuess::rest);
+        EXPECT_EQ(guided.iterations, 0) << what;
+        EXPECT_EQ(guided.inverted_count, 0) << what;
+        EXPECT_LT(guided.max_handle_error, 1e-9 * bbox_diagonal(bar.points)) << what;
+        // Measured by the energy above the minimum the run reaches from there.
+        const double minimum = deform(bar, h, o).energy;
+        const double excess = guided.energy - minimum, other = std::min(harmonic.energy, rest.energy) - minimum;
+        EXPECT_GT(excess, -1e-9 * minimum) << what;
+        // arap's start is the closer (1e-4 of the others' excess measured): its elements want
+        // exactly the rotations the start interpolates; paper's area term also wants the
+        // bend's stretch, which no rotation gives (0.07–0.14 measured).
+        EXPECT_LT(excess, (m == Method::arap ? 1e-2 : 0.25) * other) << what;
+        RecordProperty(what, fmt::format("{:.3g}", excess / other));
+      }
+    }
+  }
+}
+
+TEST(Deformer, GuidedStartEndsAtTheSameMinimumInFewerIterations) {
+  for (Elements kind : {Elements::triangles, Elements::quads, Elements::mixed}) {
+    const PolyMesh2 bar = make_bar(kind);
+    const auto h = test::bend_handles(bar, 90.0);
+    DeformOptions o;
+    o.method = Method::arap;
+    o.energy_tolerance = 1e-12;
+    o.move_tolerance = 1e-12;
+    o.initial = InitialGuess::rest;
+    const DeformResult from_rest = deform(bar, h, o);
+    o.initial = InitialGuess::automatic;  // arap's default is the guided start
+    const DeformResult from_guided = deform(bar, h, o);
+    EXPECT_NEAR(from_guided.energy, from_rest.energy, 1e-8 * from_rest.energy) << int(kind);
+    EXPECT_LT(from_guided.iterations, from_rest.iterations) << int(kind);
+    EXPECT_EQ(from_guided.inverted_count, 0) << int(kind);
+    o.initial = InitialGuess::guided;
+    EXPECT_EQ(deform(bar, h, o).energy_history.front(), from_guided.energy_history.front()) << int(kind);
+  }
+}
+
+TEST(Deformer, GuidedStartIsExactForARigidMotionOfHandleGroups) {
+  // Both ends moved by one rigid motion: every group's similarity is the component's, so the
+  // start is that motion itself, before any iteration.
+  const PolyMesh2 bar = make_bar(Elements::mixed);
+  auto motion = [](const Vec2& p) { return rigid(p, 73.0, Vec2(1, 2), Vec2(-3, 5)); };
+  std::vector<Handle> h;
+  for (Index v = 0; v < bar.n_vertices(); ++v) {
+    const Vec2& p = bar.points[static_cast<std::size_t>(v)];
+    if (p.x() < 1e-12 || p.x() > 4.0 - 1e-12) h.push_back({v, motion(p)});
+  }
+  for (Method m : {Method::arap, Method::paper})
+    for (ConstraintMode mode : {ConstraintMode::hard, ConstraintMode::soft})
+      for (Formulation f : {Formulation::direct, Formulation::local_global}) {
+        DeformOptions o;
+        o.method = m;
+        o.constraints = mode;
+        o.formulation = f;
+        const DeformResult r = start_of(bar, h, o, InitialGuess::guided);
+        double err = 0;
+        for (Index v = 0; v < bar.n_vertices(); ++v)
+          err = std::max(err, (r.positions[static_cast<std::size_t>(v)] - motion(bar.points[static_cast<std::size_t>(v)])).norm());
+        EXPECT_LT(err, 1e-9 * bbox_diagonal(bar.points)) << to_string(m) << " " << to_string(mode) << " " << to_string(f);
+      }
+}
+
+TEST(Deformer, GuidedStartWithOneGroupOfHandlesIsTheHarmonicStart) {
+  // Left end, bottom edge and right end form one connected group: its similarity is the
+  // component's, nothing is interpolated, and the guided start is the harmonic one.
+  const PolyMesh2 bar = make_bar(Elements::triangles);
+  std::vector<Handle> h;
+  for (Index v = 0; v < bar.n_vertices(); ++v) {
+    const Vec2& p = bar.points[static_cast<std::size_t>(v)];
+    if (p.x() < 1e-12 || p.x() > 4.0 - 1e-12 || p.y() < 1e-12)
+      h.push_back({v, Vec2(p.x() + 0.1 * p.x() * p.x(), p.y() + 0.05 * p.x())});
+  }
+  DeformOptions o;
+  o.method = Method::arap;
+  const DeformResult guided = start_of(bar, h, o, InitialGuess::guided);
+  const DeformResult harmonic = start_of(bar, h, o, InitialGuess::harmonic);
+  double d = 0;
+  for (std::size_t v = 0; v < guided.positions.size(); ++v)
+    d = std::max(d, (guided.positions[v] - harmonic.positions[v]).norm());
+  EXPECT_LT(d, 1e-12 * bbox_diagonal(bar.points));
+}
+
+TEST(Deformer, PaperFromTheGuidedStartReachesTheSameMinimiserInBothForms) {
+  const PolyMesh2 bar = make_bar(Elements::triangles);
+  const auto h = test::bend_handles(bar, 90.0);
+  DeformOptions o;
+  o.initial = InitialGuess::guided;
+  o.energy_tolerance = 1e-14;
+  o.move_tolerance = 1e-11;
+  o.max_iterations = 3000;
+  o.formulation = Formulation::direct;
+  const DeformResult a = deform(bar, h, o);
+  EXPECT_EQ(a.factorizations, 1);  // the guided start uses the method's own factor
+  o.formulation = Formulation::local_global;
+  const DeformResult b = deform(bar, h, o);
+  EXPECT_EQ(b.factorizations, 1);
+  double d = 0;
+  for (std::size_t v = 0; v < a.positions.size(); ++v) d = std::max(d, (a.positions[v] - b.positions[v]).norm());
+  EXPECT_LT(d, 1e-6);
+  EXPECT_NEAR(a.energy, b.energy, 1e-9 * a.energy);
+  EXPECT_EQ(a.inverted_count, 0);
 }
 
 /// First iteration k ≥ 1 at which the relative energy decrease is ≤ tol (energy_history[0] is

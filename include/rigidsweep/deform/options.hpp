@@ -51,12 +51,14 @@ enum class ElasticModel {
 };
 
 enum class InitialGuess {
-  automatic,  ///< the reference shape if one is used, else the SIIV solution when every component
-              ///< has ≥ 2 handles, else the rest shape moved with its handle
+  automatic,  ///< arap: guided; else the reference shape if one is used, else the SIIV solution
+              ///< when every component has ≥ 2 handles, else the rest shape moved with its handles
   siiv,       ///< the solution of E_SIIV + constraints
   harmonic,   ///< the handles' harmonic extension: Σ w_ij |z_i − z_j|² (cotangent weights) minimised
               ///< under the constraints
   rest,       ///< the rest shape (translated per component by its first handle)
+  guided,     ///< the global step with each element's map taken from the harmonic interpolation of
+              ///< the similarities fitted to each connected group of handles (docs/DEFORM.md)
   previous,   ///< the Deformer's previous result (the rest shape on the first solve)
 };
 
