@@ -9,7 +9,7 @@ void FacePattern::build(const PolyMesh2& mesh) {
   // linear in the faces, where one sort of all (column, row) keys was 0.6 s at 1M vertices.
   n_ = mesh.n_vertices();
   const auto n = static_cast<std::size_t>(n_);
-  std::vector<int> count(n + 1, 0);
+  HugeVector<int> count(n + 1, 0);
   auto for_pairs = [&](auto&& emit) {
     for (const Face& f : mesh.faces) {
       const int k = f.size();
@@ -21,8 +21,8 @@ void FacePattern::build(const PolyMesh2& mesh) {
   for (std::size_t c = 0; c < n; ++c) count[c + 1] = 1;  // the diagonal
   for_pairs([&](std::size_t c, int) { ++count[c + 1]; });
   for (std::size_t c = 0; c < n; ++c) count[c + 1] += count[c];
-  std::vector<int> rows(static_cast<std::size_t>(count[n]));
-  std::vector<int> at(count.begin(), count.end() - 1);
+  HugeVector<int> rows(static_cast<std::size_t>(count[n]));
+  HugeVector<int> at(count.begin(), count.end() - 1);
   for (std::size_t c = 0; c < n; ++c) rows[static_cast<std::size_t>(at[c]++)] = static_cast<int>(c);
   for_pairs([&](std::size_t c, int r) { rows[static_cast<std::size_t>(at[c]++)] = r; });
   outer_.assign(n + 1, 0);

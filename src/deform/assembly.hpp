@@ -9,6 +9,8 @@
 
 #include <vector>
 
+#include "huge_pages.hpp"
+
 namespace rigidsweep::detail {
 
 /// Lower-triangular compressed-column pattern: column c lists the rows r ≥ c (diagonal first) of
@@ -18,8 +20,8 @@ public:
   void build(const PolyMesh2& mesh);
   Index size() const noexcept { return n_; }
   std::size_t nonzeros() const noexcept { return inner_.size(); }
-  const std::vector<int>& outer() const noexcept { return outer_; }
-  const std::vector<int>& inner() const noexcept { return inner_; }
+  const HugeVector<int>& outer() const noexcept { return outer_; }
+  const HugeVector<int>& inner() const noexcept { return inner_; }
   /// Position of (r, c), r ≥ c, in inner(); −1 if the pair shares no face.
   int slot(Index r, Index c) const noexcept {
     for (int k = outer_[static_cast<std::size_t>(c)]; k < outer_[static_cast<std::size_t>(c) + 1]; ++k)
@@ -29,7 +31,7 @@ public:
 
 private:
   Index n_ = 0;
-  std::vector<int> outer_, inner_;
+  HugeVector<int> outer_, inner_;
 };
 
 /// Values of a Hermitian matrix on a FacePattern. add(i, j, v) takes the entries of the full
@@ -52,11 +54,11 @@ public:
     values_[static_cast<std::size_t>(pattern_->outer()[static_cast<std::size_t>(i)])] += v;
   }
   const FacePattern& pattern() const noexcept { return *pattern_; }
-  const std::vector<Complex>& values() const noexcept { return values_; }
+  const HugeVector<Complex>& values() const noexcept { return values_; }
 
 private:
   const FacePattern* pattern_;
-  std::vector<Complex> values_;
+  HugeVector<Complex> values_;
 };
 
 }  // namespace rigidsweep::detail

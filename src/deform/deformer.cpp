@@ -16,6 +16,7 @@
 
 #include "complex_math.hpp"
 #include "elastic.hpp"
+#include "huge_pages.hpp"
 #include "blas_threads.hpp"
 #include "igarashi.hpp"
 #include "parallel.hpp"
@@ -28,6 +29,8 @@ using detail::ElasticTerm;
 using detail::norm2;
 using detail::SiivTerm;
 using Clock = std::chrono::steady_clock;
+// Vertex-sized vectors of a solve, on huge pages when large (huge_pages.hpp).
+using CVec = detail::HugeVector<Complex>;
 
 std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -48,7 +51,7 @@ struct System {
   std::vector<Index> free_list;      // free unknown -> vertex
   std::vector<Index> cons_handle;    // constrained column -> handle index (hard mode)
   double kappa = 0.0;                // soft-constraint weight (soft mode)
-  std::vector<Complex> b, x;         // workspaces
+  CVec b, x;                         // workspaces
 };
 
 std::vector<Index> vertex_components(const PolyMesh2& mesh, Index& n_comp) {
@@ -75,7 +78,7 @@ std::vector<Index> vertex_components(const PolyMesh2& mesh, Index& n_comp) {
 struct Deformer::Impl {
   PolyMesh2 rest;
   DeformOptions opt;
-  std::vector<Complex> s_rest;
+  CVec s_rest;
   std::vector<Index> component;
   Index n_components = 0;
   double diag = 1.0;
@@ -89,7 +92,7 @@ struct Deformer::Impl {
   std::vector<Index> handle_slot;  // vertex -> index in handles, or -1
 
   // Reference shape the terms were built from, and the one the matrix was built from.
-  std::vector<Complex> s_ref;
+  CVec s_ref;
   bool terms_built = false;
   bool siiv_built = false;
   Affine2 terms_map, matrix_map;
@@ -98,8 +101,8 @@ struct Deformer::Impl {
   detail::FacePattern pattern;  // all systems live on it
 
   System main, init;
-  std::vector<Eigen::Matrix2d> L;  // local maps per element (rotations or area-preserving)
-  std::vector<Complex> S;          // similarities per corner (local/global form)
+  detail::HugeVector<Eigen::Matrix2d> L;  // local maps per element (rotations or area-preserving)
+  CVec S;                          // similarities per corner (local/global form)
   std::vector<Vec2> previous;
   int n_factorizations = 0;
   std::unique_ptr<detail::IgarashiSolver> igarashi;  // Method::igarashi keeps both factors here
@@ -415,16 +418,16 @@ struct Deformer::Impl {
   }
 
   /// Per component: the rest shape moved by the similarity fitted to its handles.
-  std::vector<Complex> rest_guess(std::span<const Complex> s, std::span<const Vec2> targets) const {
+  CVec rest_guess(std::span<const Complex> s, std::span<const Vec2> targets) const {
     const std::vector<Affine2> maps = component_similarities(s, targets);
-    std::vector<Complex> z(s.size());
+    CVec z(s.size());
     for (std::size_t v = 0; v < s.size(); ++v) z[v] = to_c(maps[sz(component[v])](to_v(s[v])));
     return z;
   }
 
   /// InitialGuess::rest: the reference shape if one is used, else the rest shape moved by the
   /// similarity of its handles.
-  std::vector<Complex> similarity_start(std::span<const Vec2> targets) const {
+  CVec similarity_start(std::span<const Vec2> targets) const {
     return opt.reference != Reference::none ? s_ref : rest_guess(s_rest, targets);
   }
 
@@ -480,7 +483,7 @@ struct Deformer::Impl {
       build_system(main, main_kind());
       matrix_map = map;
     }
-    std::vector<Complex> rhs(sz(n)), z(sz(n));
+    CVec rhs(sz(n)), z(sz(n));
     const std::vector<Complex> tc = as_complex(targets);
 
     // Initial guess.
@@ -544,7 +547,7 @@ struct Deformer::Impl {
       if ((guess == InitialGuess::guided || guess == InitialGuess::harmonic) && iterative()) {
         const Index folded = count_invalid(z);
         if (folded > 0) {
-          std::vector<Complex> alt = similarity_start(targets);
+          CVec alt = similarity_start(targets);
           if (opt.constraints == ConstraintMode::hard)
             for (std::size_t h = 0; h < handles.size(); ++h) alt[sz(handles[h])] = tc[h];
           if (count_invalid(alt) < folded) z = std::move(alt);
@@ -582,7 +585,8 @@ struct Deformer::Impl {
     std::vector<Complex> shape2(s_rest.size());
     for (std::size_t i = 0; i < s_rest.size(); ++i) shape2[i] = to_c(map(rest.points[i]));
     const int before = igarashi->factorizations();
-    igarashi->prepare(handles, opt.constraints, opt.soft_weight, opt.reference == Reference::affine ? shape2 : s_rest);
+    igarashi->prepare(handles, opt.constraints, opt.soft_weight,
+                      opt.reference == Reference::affine ? std::span<const Complex>(shape2) : std::span<const Complex>(s_rest));
     DeformResult res;
     res.factorizations = igarashi->factorizations() - before;
     n_factorizations += res.factorizations;
@@ -608,7 +612,7 @@ struct Deformer::Impl {
   /// (into L), a SIIV corner that of its three vertices (into S, local/global form). A rigid
   /// motion of all handles gives every group the component's rotation, so the start is then
   /// that motion.
-  void guided_maps(std::span<const Vec2> targets, std::vector<Complex>& work) {
+  void guided_maps(std::span<const Vec2> targets, CVec& work) {
     const std::size_t nh = handles.size();
     std::vector<std::size_t> parent(nh);
     std::iota(parent.begin(), parent.end(), std::size_t{0});
@@ -653,7 +657,7 @@ struct Deformer::Impl {
       if (ag == 0.0) continue;
       delta[h] = std::log(ag / bc);
     }
-    std::vector<Complex> d(s_ref.size());
+    CVec d(s_ref.size());
     std::fill(work.begin(), work.end(), Complex(0.0));
     solve_system(main, work, delta, d);
     // The similarity of a set of vertices: the component's times exp(mean of d).
@@ -709,20 +713,26 @@ struct Deformer::Impl {
   /// (Peng et al. 2018): an accelerated iterate is kept only if it lowers the energy. The least-squares
   /// problem of the mixing weights is solved through its small Gram matrix, updated one column per
   /// iteration, so an iteration costs O(depth·n) beyond the local and global steps.
-  void iterate(std::vector<Complex>& u, std::vector<Complex>& rhs, std::span<const Complex> tc,
+  void iterate(CVec& u, CVec& rhs, std::span<const Complex> tc,
                std::span<const Vec2> targets, DeformResult& res) {
     const std::size_t n = u.size();
     const auto N = 2 * static_cast<Eigen::Index>(n);
     double E = local_step(u, targets);
     res.energy_history.push_back(E);
     const int depth = opt.anderson ? opt.anderson_depth : 0;
-    std::vector<Complex> g(n), cand(n), f_prev, g_prev;
-    Eigen::MatrixXd dF, dG, gram;
+    CVec g(n), cand(n), f_prev, g_prev;
+    // The difference columns live on huge pages too: first touches of fresh 4 KiB pages were
+    // a fifth of a short run's iteration time at 100k vertices.
+    detail::HugeVector<double> dF_store, dG_store;
+    Eigen::Map<Eigen::MatrixXd> dF(nullptr, 0, 0), dG(nullptr, 0, 0);
+    Eigen::MatrixXd gram;
     if (depth > 0) {
       f_prev.resize(n);
       g_prev.resize(n);
-      dF.resize(N, depth);
-      dG.resize(N, depth);
+      dF_store.resize(static_cast<std::size_t>(N * depth));
+      dG_store.resize(static_cast<std::size_t>(N * depth));
+      new (&dF) Eigen::Map<Eigen::MatrixXd>(dF_store.data(), N, depth);  // Eigen's way to re-seat a Map
+      new (&dG) Eigen::Map<Eigen::MatrixXd>(dG_store.data(), N, depth);
       gram.setZero(depth, depth);
     }
     bool have_prev = false;

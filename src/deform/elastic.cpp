@@ -71,7 +71,7 @@ void ElasticTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, Elast
   gather_elem_.assign(gather_start_.back(), 0);
   gather_c_.assign(gather_start_.back(), Eigen::Vector2d::Zero());
   {
-    std::vector<std::size_t> at(gather_start_.begin(), gather_start_.end() - 1);
+    HugeVector<std::size_t> at(gather_start_.begin(), gather_start_.end() - 1);
     for (std::size_t t = 0; t < mesh.faces.size(); ++t) {
       const Face& f = mesh.faces[t];
       for (int k = 0; k < f.size(); ++k) {
@@ -107,7 +107,7 @@ void ElasticTerm::add_laplacian(HermitianAccumulator& acc, double scale) const {
   for (const ElasticPair& p : pairs_) acc.add_edge(p.i, p.j, scale * p.w);
 }
 
-double ElasticTerm::fit_maps(std::span<const Complex> z, std::vector<Eigen::Matrix2d>& L) const {
+double ElasticTerm::fit_maps(std::span<const Complex> z, HugeVector<Eigen::Matrix2d>& L) const {
   const std::size_t m = n_elements();
   L.resize(m);
   if (model_ == ElasticModel::area && stretch_.size() != m) stretch_.assign(m, 0.0);

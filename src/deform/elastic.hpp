@@ -9,6 +9,7 @@
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
 #include "assembly.hpp"
+#include "huge_pages.hpp"
 
 #include <cstdint>
 #include <span>
@@ -32,24 +33,24 @@ public:
   void add_laplacian(HermitianAccumulator& a, double scale) const;
   /// Local step: the best map per element (rotations in closed form, no SVD; area-preserving maps
   /// by a 2×2 SVD and a scalar quartic); returns the energy at z.
-  double fit_maps(std::span<const Complex> z, std::vector<Eigen::Matrix2d>& L) const;
+  double fit_maps(std::span<const Complex> z, HugeVector<Eigen::Matrix2d>& L) const;
   /// Adds Σ w L_t e_ij to row i and subtracts it from row j, scaled.
   void add_rhs(std::span<const Eigen::Matrix2d> L, std::span<Complex> rhs, double scale) const;
 
   std::size_t n_elements() const noexcept { return start_.empty() ? 0 : start_.size() - 1; }
 
 private:
-  std::vector<ElasticPair> pairs_;
-  std::vector<std::size_t> start_;  // pairs of element t: [start_[t], start_[t+1])
+  HugeVector<ElasticPair> pairs_;
+  HugeVector<std::size_t> start_;  // pairs of element t: [start_[t], start_[t+1])
   // Right-hand side by vertex: entries [gather_start_[v], gather_start_[v+1]) are (t, c_tv).
-  std::vector<std::size_t> gather_start_;
-  std::vector<std::uint32_t> gather_elem_;
-  std::vector<Eigen::Vector2d> gather_c_;
+  HugeVector<std::size_t> gather_start_;
+  HugeVector<std::uint32_t> gather_elem_;
+  HugeVector<Eigen::Vector2d> gather_c_;
   ElasticModel model_ = ElasticModel::rigid;
   // Area model: C_t = Σ w e eᵀ at rest, C_t^{-1/2}, and d_t = sqrt(det C_t) (see fit_maps).
-  std::vector<Eigen::Matrix2d> c_inv_sqrt_;
-  std::vector<double> c_det_sqrt_;
-  mutable std::vector<double> stretch_;  // last local step's stretch per element (Newton's start)
+  HugeVector<Eigen::Matrix2d> c_inv_sqrt_;
+  HugeVector<double> c_det_sqrt_;
+  mutable HugeVector<double> stretch_;  // last local step's stretch per element (Newton's start)
 };
 
 }  // namespace rigidsweep::detail

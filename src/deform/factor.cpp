@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "blas_threads.hpp"
+#include "huge_pages.hpp"
 
 namespace rigidsweep {
 
@@ -27,6 +28,7 @@ struct SparseFactor::Impl {
   std::vector<double> bbuf;
 
   explicit Impl(FactorOptions o) : options(o) {
+    detail::use_huge_pages_in_suitesparse();  // before the first CHOLMOD allocation
     cholmod_start(&common);
     common.print = 0;
     common.error_handler = nullptr;

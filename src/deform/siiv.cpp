@@ -53,7 +53,7 @@ double SiivTerm::energy(std::span<const Complex> z) const {
   });
 }
 
-double SiivTerm::fit_similarities(std::span<const Complex> z, std::vector<Complex>& S) const {
+double SiivTerm::fit_similarities(std::span<const Complex> z, HugeVector<Complex>& S) const {
   S.resize(corners_.size());
   return parallel_chunk_sum(corners_.size(), [&](std::size_t i) {
     const SiivCorner& q = corners_[i];

@@ -7,6 +7,7 @@
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
 #include "assembly.hpp"
+#include "huge_pages.hpp"
 
 #include <span>
 #include <vector>
@@ -36,7 +37,7 @@ public:
   double energy(std::span<const Complex> z) const;
   /// Local step of the local/global form: the best similarity per corner (returned in `S`) and
   /// the energy at z, which equals energy(z) by the identity of ALGORITHM.md §4.
-  double fit_similarities(std::span<const Complex> z, std::vector<Complex>& S) const;
+  double fit_similarities(std::span<const Complex> z, HugeVector<Complex>& S) const;
   /// Adds the local/global right-hand side for similarities S.
   void add_local_global_rhs(std::span<const Complex> S, std::span<Complex> rhs, double scale) const;
 
@@ -44,7 +45,7 @@ public:
   const SiivCorner& corner(std::size_t i) const noexcept { return corners_[i]; }
 
 private:
-  std::vector<SiivCorner> corners_;
+  HugeVector<SiivCorner> corners_;
 };
 
 }  // namespace rigidsweep::detail

@@ -131,8 +131,17 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
       }
     }
   }
-  // Adjacency pairs: (face, face, same_direction).
-  std::vector<std::vector<std::pair<Index, bool>>> adj(sz(m));
+  // Neighbours across each of a face's (at most 4) edges and whether they run the same way: fixed
+  // slots, since 200k small vectors cost 0.1 s of allocations at 100k vertices.
+  constexpr int kSlots = 4;
+  std::vector<Index> adj_face(sz(m) * kSlots, -1);
+  std::vector<signed char> adj_same(sz(m) * kSlots, 0);
+  std::vector<signed char> adj_count(sz(m), 0);
+  auto link = [&](Index f, Index g, bool same) {
+    const auto k = sz(f) * kSlots + static_cast<std::size_t>(adj_count[sz(f)]++);
+    adj_face[k] = g;
+    adj_same[k] = same ? 1 : 0;
+  };
   std::vector<Index> boundary_count(sz(n), 0);
   for (Index lo = 0; lo < n; ++lo) {
     auto first = uses.begin() + start[sz(lo)], last = uses.begin() + start[sz(lo) + 1];
@@ -151,8 +160,8 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
           throw InvalidMeshError(fmt::format("element {} uses edge ({}, {}) twice", it[0].face, lo, it->hi), it[0].face,
                                  lo);
         const bool same = it[0].forward == it[1].forward;
-        adj[sz(it[0].face)].push_back({it[1].face, same});
-        adj[sz(it[1].face)].push_back({it[0].face, same});
+        link(it[0].face, it[1].face, same);  // each face has as many edges as slots: no overflow
+        link(it[1].face, it[0].face, same);
       } else {
         ++boundary_count[sz(lo)];
         ++boundary_count[sz(it->hi)];
@@ -174,7 +183,9 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
     queue.push_back(seed);
     for (std::size_t q = 0; q < queue.size(); ++q) {
       const Index f = queue[q];
-      for (auto [g, same] : adj[sz(f)]) {
+      for (int k = 0; k < adj_count[sz(f)]; ++k) {
+        const Index g = adj_face[sz(f) * kSlots + static_cast<std::size_t>(k)];
+        const bool same = adj_same[sz(f) * kSlots + static_cast<std::size_t>(k)] != 0;
         const signed char want = static_cast<signed char>(same ? 1 - flip[sz(f)] : flip[sz(f)]);
         if (flip[sz(g)] < 0) {
           flip[sz(g)] = want;
