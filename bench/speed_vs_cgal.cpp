@@ -233,13 +233,13 @@ Figures run_bare_solve(long n) {
   for (Index v = 0; v < bar.n_vertices(); ++v)
     if (slot[sz(v)] >= 0) b[sz(slot[sz(v)])] = {bar.points[sz(v)].x(), bar.points[sz(v)].y()};
   std::vector<double> times;
-  for (int rep = 0; rep < 5; ++rep) {
+  for (int rep = 0; rep < 9; ++rep) {
     const auto t1 = Clock::now();
     factor.solve(b, x);
     times.push_back(seconds_since(t1));
   }
   std::sort(times.begin(), times.end());
-  r.solve = times[2];
+  r.solve = times[4];
   r.free_vertices = static_cast<long>(n_free);
   return r;
 }
@@ -522,6 +522,8 @@ int main(int argc, char** argv) {
     print_row(counts[0], "rigidsweep paper, guided", guided);
     const Figures arap = in_child([&] { return run_rigidsweep(Method::arap, in, out); });
     print_row(counts[0], "rigidsweep arap", arap);
+    // Right after arap, before CGAL's minutes: this machine drifts by tens of percent over minutes.
+    const Figures bare = in_child([&] { return run_bare_solve(n); });
     Figures orig, sre;
     if (with_cgal) {
       orig = in_child([&] { return run_cgal<CGAL::ORIGINAL_ARAP>(n, check); });
@@ -531,11 +533,10 @@ int main(int argc, char** argv) {
     } else {
       fmt::print("  CGAL skipped (--skip-cgal-above {})\n", skip_cgal_above);
     }
-    const Figures bare = in_child([&] { return run_bare_solve(n); });
     if (bare.ok)
       fmt::print(
           "  bare solve: CHOLMOD factor of the real cotangent Laplacian, handles eliminated ({} unknowns), "
-          "2 right-hand sides: factor {:.3f} s, solve {:.2f} ms (median of 5), peak {:.0f} MiB\n",
+          "2 right-hand sides: factor {:.3f} s, solve {:.2f} ms (median of 9), peak {:.0f} MiB\n",
           bare.free_vertices, bare.factor, 1e3 * bare.solve, bare.peak_mib);
     else
       fmt::print("  bare solve FAILED: {}\n", bare.error);

@@ -103,6 +103,7 @@ struct Deformer::Impl {
   System main, init;
   detail::HugeVector<Eigen::Matrix2d> L;  // local maps per element (rotations or area-preserving)
   CVec S;                          // similarities per corner (local/global form)
+  CVec R;                          // arap's rotations per element, as unit complex numbers
   std::vector<Vec2> previous;
   int n_factorizations = 0;
   std::unique_ptr<detail::IgarashiSolver> igarashi;  // Method::igarashi keeps both factors here
@@ -397,7 +398,7 @@ struct Deformer::Impl {
       case SystemKind::paper_local_global:
         e += siiv.fit_similarities(z, S) + opt.omega * elastic.fit_maps(z, L);
         break;
-      case SystemKind::arap: e += elastic.fit_maps(z, L); break;
+      case SystemKind::arap: e += elastic.fit_rotations(z, R); break;
       case SystemKind::siiv: e += siiv.energy(z); break;
       case SystemKind::laplace: break;
     }
@@ -412,7 +413,7 @@ struct Deformer::Impl {
         siiv.add_local_global_rhs(S, rhs, 1.0);
         elastic.add_rhs(L, rhs, opt.omega);
         break;
-      case SystemKind::arap: elastic.add_rhs(L, rhs, 1.0); break;
+      case SystemKind::arap: elastic.add_rhs(std::span<const Complex>(R), rhs, 1.0); break;
       default: break;
     }
   }
@@ -666,12 +667,20 @@ struct Deformer::Impl {
       for (int k = 0; k < m; ++k) sum += d[sz(vertices(k))];
       return base[sz(component[sz(vertices(0))])] * std::exp(sum / static_cast<double>(m));
     };
-    L.resize(rest.faces.size());
+    // arap's global step reads its maps as complex numbers (R), the others' as 2×2 matrices (L).
+    const bool as_complex_maps = main.kind == SystemKind::arap;
+    if (as_complex_maps)
+      R.resize(rest.faces.size());
+    else
+      L.resize(rest.faces.size());
     detail::parallel_ranges(rest.faces.size(), [&](std::size_t lo, std::size_t hi) {
       for (std::size_t t = lo; t < hi; ++t) {
         const Face& f = rest.faces[t];
         const Complex a = map_of([&](int k) { return f[k]; }, f.size());
-        L[t] << a.real(), -a.imag(), a.imag(), a.real();
+        if (as_complex_maps)
+          R[t] = a;
+        else
+          L[t] << a.real(), -a.imag(), a.imag(), a.real();
       }
     });
     if (main.kind == SystemKind::paper_local_global) {
@@ -745,8 +754,9 @@ struct Deformer::Impl {
       double E_new = 0.0;
       bool accepted = false;
       if (depth > 0) {
-        // Three fused passes over the n-vectors (threaded, summed in a fixed order): the residual
-        // F = g − u and the new difference columns; the Gram column and dFᵀF; the mixed iterate.
+        // Two fused passes over the n-vectors (threaded, summed in a fixed order): the residual
+        // F = g − u, the new difference columns, the Gram column and dFᵀF, chunk by chunk while
+        // the chunk is in cache; then the mixed iterate.
         const int col = next_col;
         const bool add = have_prev;
         double* dfc = dF.col(col).data();
@@ -755,38 +765,36 @@ struct Deformer::Impl {
         const double* up = reinterpret_cast<const double*>(u.data());
         double* fp = reinterpret_cast<double*>(f_prev.data());
         double* gq = reinterpret_cast<double*>(g_prev.data());
-        detail::parallel_ranges(static_cast<std::size_t>(N), [&](std::size_t lo, std::size_t hi) {
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double F = gp[i] - up[i];
-            if (add) {
-              dfc[i] = F - fp[i];
-              dgc[i] = gp[i] - gq[i];
-            }
-            fp[i] = F;
-            gq[i] = gp[i];
-          }
-        });
         if (add) {
           cols = std::min(cols + 1, depth);
           next_col = (next_col + 1) % depth;
         }
         have_prev = true;
-        if (cols > 0) {
-          // sums[k] = dF_k · dF_col (the Gram column), sums[cols + k] = dF_k · F
-          const auto kc = static_cast<std::size_t>(cols);
-          const std::vector<double> sums = detail::parallel_chunk_sums(
-              static_cast<std::size_t>(N), 2 * kc, [&](std::size_t lo, std::size_t hi, double* acc) {
-                for (std::size_t k = 0; k < kc; ++k) {
-                  const double* dk = dF.col(static_cast<Eigen::Index>(k)).data();
-                  double a = 0.0, b = 0.0;
-                  for (std::size_t i = lo; i < hi; ++i) {
-                    a += dk[i] * dfc[i];
-                    b += dk[i] * fp[i];
-                  }
-                  acc[k] += a;
-                  acc[kc + k] += b;
+        // sums[k] = dF_k · dF_col (the Gram column), sums[cols + k] = dF_k · F
+        const auto kc = static_cast<std::size_t>(cols);
+        const std::vector<double> sums = detail::parallel_chunk_sums(
+            static_cast<std::size_t>(N), 2 * kc, [&](std::size_t lo, std::size_t hi, double* acc) {
+              for (std::size_t i = lo; i < hi; ++i) {
+                const double F = gp[i] - up[i];
+                if (add) {
+                  dfc[i] = F - fp[i];
+                  dgc[i] = gp[i] - gq[i];
                 }
-              });
+                fp[i] = F;
+                gq[i] = gp[i];
+              }
+              for (std::size_t k = 0; k < kc; ++k) {
+                const double* dk = dF.col(static_cast<Eigen::Index>(k)).data();
+                double a = 0.0, b = 0.0;
+                for (std::size_t i = lo; i < hi; ++i) {
+                  a += dk[i] * dfc[i];
+                  b += dk[i] * fp[i];
+                }
+                acc[k] += a;
+                acc[kc + k] += b;
+              }
+            });
+        if (cols > 0) {
           for (std::size_t k = 0; k < kc; ++k) {
             gram(static_cast<Eigen::Index>(k), col) = gram(col, static_cast<Eigen::Index>(k)) = sums[k];
           }

@@ -160,6 +160,36 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, HugeVector<Eigen::Matri
   });
 }
 
+double ElasticTerm::fit_rotations(std::span<const Complex> z, HugeVector<Complex>& R) const {
+  const std::size_t m = n_elements();
+  R.resize(m);
+  return parallel_chunk_sum(m, [&](std::size_t t) {
+    const std::size_t k0 = start_[t], np = start_[t + 1] - k0;
+    Complex d[6];
+    for (std::size_t k = 0; k < np; ++k) d[k] = z[sz(pairs_[k0 + k].i)] - z[sz(pairs_[k0 + k].j)];
+    // As in fit_maps: R = M/|M| maximises Re(conj(R) Σ w b ā).
+    Complex M = 0.0;
+    for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * d[k] * std::conj(pairs_[k0 + k].e);
+    const double len = std::sqrt(norm2(M));
+    const Complex r = len > 0.0 ? M / len : Complex(1.0);
+    R[t] = r;
+    double e = 0.0;
+    for (std::size_t k = 0; k < np; ++k) e += pairs_[k0 + k].w * norm2(d[k] - r * pairs_[k0 + k].e);
+    return e;
+  });
+}
+
+void ElasticTerm::add_rhs(std::span<const Complex> R, std::span<Complex> rhs, double scale) const {
+  parallel_ranges(gather_start_.size() - 1, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t v = lo; v < hi; ++v) {
+      Complex acc = 0.0;
+      for (std::size_t k = gather_start_[v]; k < gather_start_[v + 1]; ++k)
+        acc += R[gather_elem_[k]] * Complex(gather_c_[k].x(), gather_c_[k].y());
+      rhs[v] += scale * acc;
+    }
+  });
+}
+
 void ElasticTerm::add_rhs(std::span<const Eigen::Matrix2d> L, std::span<Complex> rhs, double scale) const {
   // Gathered per vertex (rhs_v = Σ_t L_t c_tv): threads write disjoint rows, in a fixed order.
   parallel_ranges(gather_start_.size() - 1, [&](std::size_t lo, std::size_t hi) {

@@ -37,6 +37,13 @@ public:
   /// Adds Σ w L_t e_ij to row i and subtracts it from row j, scaled.
   void add_rhs(std::span<const Eigen::Matrix2d> L, std::span<Complex> rhs, double scale) const;
 
+  /// The rigid model's local step with each rotation kept as a unit complex number (arap's
+  /// iteration: half the bytes of a 2×2 map to write and to gather); returns the energy at z.
+  /// \pre built with ElasticModel::rigid
+  double fit_rotations(std::span<const Complex> z, HugeVector<Complex>& R) const;
+  /// add_rhs for maps that are similarities, given as complex numbers (z ↦ R_t z).
+  void add_rhs(std::span<const Complex> R, std::span<Complex> rhs, double scale) const;
+
   std::size_t n_elements() const noexcept { return start_.empty() ? 0 : start_.size() - 1; }
 
 private:
