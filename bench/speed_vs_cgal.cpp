@@ -73,6 +73,9 @@ struct Figures {
   double check_seconds = nan;
   long free_vertices = 0;  ///< bare-solve run: unknowns of the Laplacian
   double peak_mib = nan;   ///< filled in by the parent (ru_maxrss of the child)
+  double own_peak_mib = nan;  ///< the child's peak before extra work it did after its run
+  double same_factor = nan;   ///< arap's child: the bare factorisation, done after its deform()
+  double same_solve = nan;    ///< arap's child: the bare solve (median of 9), after its deform()
 };
 
 void set_text(char* dst, std::size_t cap, std::string_view s) {
@@ -139,7 +142,7 @@ Figures in_child(F&& f) {
                                                strsignal(WTERMSIG(status)))
                                  : fmt::format("the child exited with status {}", WEXITSTATUS(status)));
   }
-  r.peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
+  r.peak_mib = std::isfinite(r.own_peak_mib) ? r.own_peak_mib : static_cast<double>(u.ru_maxrss) / 1024.0;
   return r;
 }
 
@@ -520,7 +523,18 @@ int main(int argc, char** argv) {
     // The paper's method from arap's start (docs/DEFORM.md, "Initial guess"): its own factor only.
     const Figures guided = in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
     print_row(counts[0], "rigidsweep paper, guided", guided);
-    const Figures arap = in_child([&] { return run_rigidsweep(Method::arap, in, out); });
+    // arap's child also times the bare solve once its deform() has returned (its Deformer gone),
+    // in the same process and memory state: the floor the iteration is compared with.
+    const Figures arap = in_child([&] {
+      Figures r = run_rigidsweep(Method::arap, in, out);
+      rusage u{};
+      getrusage(RUSAGE_SELF, &u);
+      r.own_peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
+      const Figures b = run_bare_solve(n);
+      r.same_factor = b.factor;
+      r.same_solve = b.solve;
+      return r;
+    });
     print_row(counts[0], "rigidsweep arap", arap);
     // Right after arap, before CGAL's minutes: this machine drifts by tens of percent over minutes.
     const Figures bare = in_child([&] { return run_bare_solve(n); });
@@ -540,9 +554,14 @@ int main(int argc, char** argv) {
           bare.free_vertices, bare.factor, 1e3 * bare.solve, bare.peak_mib);
     else
       fmt::print("  bare solve FAILED: {}\n", bare.error);
+    if (arap.ok && std::isfinite(arap.same_solve))
+      fmt::print("  bare solve in arap's process, after its deform(): factor {:.3f} s, solve {:.2f} ms (median of 9)\n",
+                 arap.same_factor, 1e3 * arap.same_solve);
     if (paper.ok && arap.ok && bare.ok)
-      fmt::print("  rigidsweep per iteration / bare solve: paper {:.2f}, paper guided {:.2f}, arap {:.2f}\n",
-                 paper.iter / bare.solve, guided.iter / bare.solve, arap.iter / bare.solve);
+      fmt::print(
+          "  rigidsweep per iteration / bare solve: paper {:.2f}, paper guided {:.2f}, arap {:.2f} "
+          "(arap / the bare solve in its own process: {:.2f})\n",
+          paper.iter / bare.solve, guided.iter / bare.solve, arap.iter / bare.solve, arap.iter / arap.same_solve);
     if (with_cgal) {
       fmt::print("  ratios CGAL / rigidsweep:\n");
       print_ratio("ORIGINAL_ARAP", orig, "paper", paper);

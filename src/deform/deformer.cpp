@@ -356,7 +356,11 @@ struct Deformer::Impl {
     const bool hard = opt.constraints == ConstraintMode::hard;
     if (!hard)
       for (std::size_t h = 0; h < handles.size(); ++h) rhs[sz(handles[h])] += sys.kappa * targets[h];
-    for (std::size_t f = 0; f < sys.free_list.size(); ++f) sys.b[f] = rhs[sz(sys.free_list[f])];
+    // The gathers and scatters around the solve run on every core: serial, they were ~4 % of an
+    // arap iteration at 1M vertices.
+    detail::parallel_ranges(sys.free_list.size(), [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t f = lo; f < hi; ++f) sys.b[f] = rhs[sz(sys.free_list[f])];
+    });
     if (hard && sys.Afc.cols() > 0) {
       // b_f −= A_fc z_c
       for (Eigen::Index c = 0; c < sys.Afc.outerSize(); ++c) {
@@ -371,7 +375,9 @@ struct Deformer::Impl {
       linear_seconds += seconds_since(t0);
       ++linear_solves;
     }
-    for (std::size_t f = 0; f < sys.free_list.size(); ++f) z[sz(sys.free_list[f])] = sys.x[f];
+    detail::parallel_ranges(sys.free_list.size(), [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t f = lo; f < hi; ++f) z[sz(sys.free_list[f])] = sys.x[f];
+    });
     if (hard)
       for (std::size_t h = 0; h < handles.size(); ++h) z[sz(handles[h])] = targets[h];
   }
@@ -823,9 +829,7 @@ struct Deformer::Impl {
         cand = g;
         E_new = local_step(cand, targets);
       }
-      double move = 0.0;
-      for (std::size_t i = 0; i < n; ++i) move = std::max(move, norm2(cand[i] - u[i]));
-      move = std::sqrt(move);
+      const double move = std::sqrt(detail::parallel_chunk_max(n, [&](std::size_t i) { return norm2(cand[i] - u[i]); }));
       std::swap(u, cand);
       const double E_old = E;
       E = E_new;

@@ -7,6 +7,7 @@
 
 #include "blas_threads.hpp"
 #include "huge_pages.hpp"
+#include "parallel.hpp"
 
 namespace rigidsweep {
 
@@ -25,7 +26,7 @@ struct SparseFactor::Impl {
   cholmod_dense* X = nullptr;
   cholmod_dense* Y = nullptr;
   cholmod_dense* E = nullptr;
-  std::vector<double> bbuf;
+  detail::HugeVector<double> bbuf;
 
   explicit Impl(FactorOptions o) : options(o) {
     detail::use_huge_pages_in_suitesparse();  // before the first CHOLMOD allocation
@@ -142,10 +143,12 @@ void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
   } else {
     // The real factor serves x and y as two columns.
     s.bbuf.resize(2 * n);
-    for (std::size_t i = 0; i < n; ++i) {
-      s.bbuf[i] = b[i].real();
-      s.bbuf[n + i] = b[i].imag();
-    }
+    detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) {
+        s.bbuf[i] = b[i].real();
+        s.bbuf[n + i] = b[i].imag();
+      }
+    });
     B.ncol = 2;
     B.nzmax = 2 * n;
     B.xtype = CHOLMOD_REAL;
@@ -157,7 +160,9 @@ void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
   if (s.complex) {
     std::memcpy(static_cast<void*>(x.data()), out, sizeof(Complex) * n);
   } else {
-    for (std::size_t i = 0; i < n; ++i) x[i] = Complex(out[i], out[n + i]);
+    detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) x[i] = Complex(out[i], out[n + i]);
+    });
   }
 }
 

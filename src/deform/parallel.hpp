@@ -46,6 +46,29 @@ std::vector<double> parallel_chunk_sums(std::size_t n, std::size_t k, F&& f) {
   return out;
 }
 
+/// max(0, max_{i<n} f(i)), f called once per i, possibly concurrently (a max does not depend on
+/// the order it is taken in).
+template <class F>
+double parallel_chunk_max(std::size_t n, F&& f) {
+  const std::size_t chunks = (n + parallel_chunk - 1) / parallel_chunk;
+  std::vector<double> part(chunks, 0.0);
+  const auto nc = static_cast<long>(chunks);
+#pragma omp parallel for schedule(static) if (chunks >= parallel_min_chunks)
+  for (long c = 0; c < nc; ++c) {
+    const std::size_t lo = static_cast<std::size_t>(c) * parallel_chunk;
+    const std::size_t hi = lo + parallel_chunk < n ? lo + parallel_chunk : n;
+    double m = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const double v = f(i);
+      m = v > m ? v : m;
+    }
+    part[static_cast<std::size_t>(c)] = m;
+  }
+  double m = 0.0;
+  for (double v : part) m = v > m ? v : m;
+  return m;
+}
+
 /// Σ_{i<n} f(i), f called once per i, possibly concurrently for different i.
 template <class F>
 double parallel_chunk_sum(std::size_t n, F&& f) {
