@@ -518,11 +518,9 @@ int main(int argc, char** argv) {
     fmt::print("  {:<25} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9}\n", "tool",
                "form/solver", "setup s", "factor s", "iter ms", "iters", "stop", "solve ms", "iter/solve",
                "total s", "job s", "inverted", "peak MiB");
-    const Figures paper = in_child([&] { return run_rigidsweep(Method::paper, in, out); });
-    print_row(counts[0], "rigidsweep paper", paper);
-    // The paper's method from arap's start (docs/DEFORM.md, "Initial guess"): its own factor only.
-    const Figures guided = in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
-    print_row(counts[0], "rigidsweep paper, guided", guided);
+    // arap first, while the machine's free memory is least fragmented: the paper runs before it
+    // took 3.5 GB at 1M, after which arap's huge pages came slower (setup 11.7 against 8.4–8.9 s,
+    // solves 187 against 140–151 ms in one run).
     // arap's child also times the bare solve once its deform() has returned (its Deformer gone),
     // in the same process and memory state: the floor the iteration is compared with.
     const Figures arap = in_child([&] {
@@ -538,6 +536,11 @@ int main(int argc, char** argv) {
     print_row(counts[0], "rigidsweep arap", arap);
     // Right after arap, before CGAL's minutes: this machine drifts by tens of percent over minutes.
     const Figures bare = in_child([&] { return run_bare_solve(n); });
+    const Figures paper = in_child([&] { return run_rigidsweep(Method::paper, in, out); });
+    print_row(counts[0], "rigidsweep paper", paper);
+    // The paper's method from arap's start (docs/DEFORM.md, "Initial guess"): its own factor only.
+    const Figures guided = in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
+    print_row(counts[0], "rigidsweep paper, guided", guided);
     Figures orig, sre;
     if (with_cgal) {
       orig = in_child([&] { return run_cgal<CGAL::ORIGINAL_ARAP>(n, check); });
