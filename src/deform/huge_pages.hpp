@@ -33,6 +33,7 @@ struct HugePageAllocator {
   template <class U>
   HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
   T* allocate(std::size_t n) {
+    if (n == 0) return nullptr;  // malloc(0) may return null, which is not a failure here
     if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
     void* p = huge_malloc(n * sizeof(T));
     if (!p) throw std::bad_alloc();

@@ -160,7 +160,7 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
           throw InvalidMeshError(fmt::format("element {} uses edge ({}, {}) twice", it[0].face, lo, it->hi), it[0].face,
                                  lo);
         const bool same = it[0].forward == it[1].forward;
-        link(it[0].face, it[1].face, same);  // each face has as many edges as slots: no overflow
+        link(it[0].face, it[1].face, same);  // once per shared edge: at most 4 per face
         link(it[1].face, it[0].face, same);
       } else {
         ++boundary_count[sz(lo)];
