@@ -54,21 +54,27 @@ struct System {
   CVec b, x;                         // workspaces
 };
 
-std::vector<Index> vertex_components(const PolyMesh2& mesh, Index& n_comp) {
-  std::vector<Index> parent(sz(mesh.n_vertices()));
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](Index a) {
-    while (parent[sz(a)] != a) a = parent[sz(a)] = parent[sz(parent[sz(a)])];
+/// Union-find with path halving, over 0..n−1.
+struct DisjointSets {
+  std::vector<std::size_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), std::size_t{0}); }
+  std::size_t find(std::size_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
     return a;
-  };
+  }
+  void unite(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
+};
+
+std::vector<Index> vertex_components(const PolyMesh2& mesh, Index& n_comp) {
+  DisjointSets sets(sz(mesh.n_vertices()));
   for (const Face& f : mesh.faces)
-    for (int k = 1; k < f.size(); ++k) parent[sz(find(f[k]))] = find(f[0]);
-  std::vector<Index> label(parent.size(), -1), comp(parent.size(), -1);
+    for (int k = 1; k < f.size(); ++k) sets.unite(sz(f[k]), sz(f[0]));
+  std::vector<Index> label(sets.parent.size(), -1), comp(sets.parent.size(), -1);
   n_comp = 0;
   for (Index v = 0; v < mesh.n_vertices(); ++v) {
-    const Index r = find(v);
-    if (label[sz(r)] < 0) label[sz(r)] = n_comp++;
-    comp[sz(v)] = label[sz(r)];
+    const std::size_t r = sets.find(sz(v));
+    if (label[r] < 0) label[r] = n_comp++;
+    comp[sz(v)] = label[r];
   }
   return comp;
 }
@@ -621,17 +627,13 @@ struct Deformer::Impl {
   /// that motion.
   void guided_maps(std::span<const Vec2> targets, CVec& work) {
     const std::size_t nh = handles.size();
-    std::vector<std::size_t> parent(nh);
-    std::iota(parent.begin(), parent.end(), std::size_t{0});
-    auto find = [&](std::size_t a) {
-      while (parent[a] != a) a = parent[a] = parent[parent[a]];
-      return a;
-    };
+    DisjointSets groups(nh);
     for (const Face& f : rest.faces)
       for (int k = 0; k < f.size(); ++k) {
         const Index a = handle_slot[sz(f[k])], b = handle_slot[sz(f.next(k))];
-        if (a >= 0 && b >= 0) parent[find(sz(a))] = find(sz(b));
+        if (a >= 0 && b >= 0) groups.unite(sz(a), sz(b));
       }
+    auto find = [&groups](std::size_t h) { return groups.find(h); };
     std::vector<Complex> s_mean(nh, 0.0), p_mean(nh, 0.0), cross(nh, 0.0);
     std::vector<double> count(nh, 0.0), spread(nh, 0.0);
     for (std::size_t h = 0; h < nh; ++h) {

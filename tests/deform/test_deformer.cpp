@@ -130,16 +130,22 @@ TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   EXPECT_EQ(d.factorizations(), after_first);
 }
 
+/// arap run to tight tolerances from the rest-shape start: the minimum other starts must reach.
+DeformOptions tight_arap_from_rest() {
+  DeformOptions o;
+  o.method = Method::arap;
+  o.energy_tolerance = 1e-12;
+  o.move_tolerance = 1e-12;
+  o.initial = InitialGuess::rest;
+  return o;
+}
+
 TEST(Deformer, HarmonicStartIsCloserThanTheRestShapeAndEndsAtTheSameMinimum) {
   for (Elements kind : {Elements::triangles, Elements::quads}) {
     const PolyMesh2 bar = make_bar(kind);
     for (double deg : {30.0, 90.0}) {
       const auto h = test::bend_handles(bar, deg);
-      DeformOptions o;
-      o.method = Method::arap;
-      o.energy_tolerance = 1e-12;
-      o.move_tolerance = 1e-12;
-      o.initial = InitialGuess::rest;
+      DeformOptions o = tight_arap_from_rest();
       const DeformResult from_rest = deform(bar, h, o);
       o.initial = InitialGuess::harmonic;
       const DeformResult from_harmonic = deform(bar, h, o);
@@ -199,11 +205,7 @@ TEST(Deformer, GuidedStartEndsAtTheSameMinimumInFewerIterations) {
   for (Elements kind : {Elements::triangles, Elements::quads, Elements::mixed}) {
     const PolyMesh2 bar = make_bar(kind);
     const auto h = test::bend_handles(bar, 90.0);
-    DeformOptions o;
-    o.method = Method::arap;
-    o.energy_tolerance = 1e-12;
-    o.move_tolerance = 1e-12;
-    o.initial = InitialGuess::rest;
+    DeformOptions o = tight_arap_from_rest();
     const DeformResult from_rest = deform(bar, h, o);
     o.initial = InitialGuess::automatic;  // arap's default is the guided start
     const DeformResult from_guided = deform(bar, h, o);
