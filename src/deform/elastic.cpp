@@ -119,14 +119,9 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, HugeVector<Eigen::Matri
     for (std::size_t k = 0; k < np; ++k) d[k] = z[sz(pairs_[k0 + k].i)] - z[sz(pairs_[k0 + k].j)];
     Eigen::Matrix2d Lt;
     if (model_ == ElasticModel::rigid) {
-      // R maximises Re(conj(R) Σ w b ā) over unit R: R = M/|M|, θ = atan2(Σ w a×b, Σ w a·b).
-      Complex M = 0.0;
-      for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * d[k] * std::conj(pairs_[k0 + k].e);
-      const double len = std::sqrt(norm2(M));
-      const Complex r = len > 0.0 ? M / len : Complex(1.0);
+      Complex r;
+      const double e = fit_rotation(k0, np, d, r);
       L[t] << r.real(), -r.imag(), r.imag(), r.real();
-      double e = 0.0;
-      for (std::size_t k = 0; k < np; ++k) e += pairs_[k0 + k].w * norm2(d[k] - r * pairs_[k0 + k].e);
       return e;
     } else {
       // min over det L = 1 of Σ w |b − L a|² = ‖L C^{1/2} − M C^{-1/2}‖² + const with
@@ -167,16 +162,19 @@ double ElasticTerm::fit_rotations(std::span<const Complex> z, HugeVector<Complex
     const std::size_t k0 = start_[t], np = start_[t + 1] - k0;
     Complex d[6];
     for (std::size_t k = 0; k < np; ++k) d[k] = z[sz(pairs_[k0 + k].i)] - z[sz(pairs_[k0 + k].j)];
-    // As in fit_maps: R = M/|M| maximises Re(conj(R) Σ w b ā).
-    Complex M = 0.0;
-    for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * d[k] * std::conj(pairs_[k0 + k].e);
-    const double len = std::sqrt(norm2(M));
-    const Complex r = len > 0.0 ? M / len : Complex(1.0);
-    R[t] = r;
-    double e = 0.0;
-    for (std::size_t k = 0; k < np; ++k) e += pairs_[k0 + k].w * norm2(d[k] - r * pairs_[k0 + k].e);
-    return e;
+    return fit_rotation(k0, np, d, R[t]);
   });
+}
+
+double ElasticTerm::fit_rotation(std::size_t k0, std::size_t np, const Complex* d, Complex& r) const {
+  // r maximises Re(conj(r) Σ w b ā) over unit r: r = M/|M|, θ = atan2(Σ w a×b, Σ w a·b).
+  Complex M = 0.0;
+  for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * d[k] * std::conj(pairs_[k0 + k].e);
+  const double len = std::sqrt(norm2(M));
+  r = len > 0.0 ? M / len : Complex(1.0);
+  double e = 0.0;
+  for (std::size_t k = 0; k < np; ++k) e += pairs_[k0 + k].w * norm2(d[k] - r * pairs_[k0 + k].e);
+  return e;
 }
 
 void ElasticTerm::add_rhs(std::span<const Complex> R, std::span<Complex> rhs, double scale) const {

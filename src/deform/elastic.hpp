@@ -47,6 +47,10 @@ public:
   std::size_t n_elements() const noexcept { return start_.empty() ? 0 : start_.size() - 1; }
 
 private:
+  /// The best rotation r for the element whose pairs are [k0, k0 + np), deformed edges d; returns
+  /// its energy.
+  double fit_rotation(std::size_t k0, std::size_t np, const Complex* d, Complex& r) const;
+
   HugeVector<ElasticPair> pairs_;
   HugeVector<std::size_t> start_;  // pairs of element t: [start_[t], start_[t+1])
   // Right-hand side by vertex: entries [gather_start_[v], gather_start_[v+1]) are (t, c_tv).
