@@ -30,6 +30,10 @@ find_package(Threads REQUIRED)
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 
+# Small private helpers every floor shares (src/util/, header only, not installed).
+add_library(rigidsweep_util INTERFACE)
+target_include_directories(rigidsweep_util INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
+
 # ---- core library (MIT): one static library per floor, so the layering (docs/ARCHITECTURE.md)
 # is enforced by the link graph: mesh <- io, quality <- deform <- sweep.
 function(rigidsweep_floor name)
@@ -41,7 +45,8 @@ function(rigidsweep_floor name)
   add_library(rigidsweep_${name} STATIC ${srcs})
   target_include_directories(rigidsweep_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-  target_link_libraries(rigidsweep_${name} PUBLIC Eigen3::Eigen ${F_DEPS} PRIVATE fmt::fmt)
+  target_link_libraries(rigidsweep_${name} PUBLIC Eigen3::Eigen ${F_DEPS}
+    PRIVATE fmt::fmt $<BUILD_INTERFACE:rigidsweep_util>)
   set_target_properties(rigidsweep_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 rigidsweep_floor(mesh)
@@ -72,7 +77,8 @@ target_link_libraries(rigidsweep INTERFACE rigidsweep_sweep rigidsweep_deform ri
 # ---- config (JSON <-> option structs); nlohmann-json lives here only ---------------------------
 file(GLOB_RECURSE RIGIDSWEEP_CONFIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/config/*.cpp)
 add_library(rigidsweep_config ${RIGIDSWEEP_CONFIG_SOURCES})
-target_link_libraries(rigidsweep_config PUBLIC rigidsweep PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(rigidsweep_config PUBLIC rigidsweep
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:rigidsweep_util>)
 set_target_properties(rigidsweep_config PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- optional outline meshing through the Gmsh SDK (GPL) ---------------------------------------

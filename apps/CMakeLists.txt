@@ -6,7 +6,7 @@ endif()
 add_executable(rigidsweep_cli ${RIGIDSWEEP_APP_SOURCES})
 set_target_properties(rigidsweep_cli PROPERTIES OUTPUT_NAME rigidsweep
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-target_link_libraries(rigidsweep_cli PRIVATE rigidsweep rigidsweep_config fmt::fmt)
+target_link_libraries(rigidsweep_cli PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt)
 if(TARGET CLI11::CLI11)
   target_link_libraries(rigidsweep_cli PRIVATE CLI11::CLI11)
 endif()

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "util/stopwatch.hpp"
 
 // Set by apps/CMakeLists.txt from the project version; the fallback is for builds outside it.
 #ifndef RIGIDSWEEP_VERSION
@@ -60,16 +61,7 @@ private:
   std::size_t shown_ = 0;  // characters currently on the line
 };
 
-class Stopwatch {
-public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-
-private:
-  std::chrono::steady_clock::time_point start_;
-};
+using util::Stopwatch;
 
 // ---- outputs ---------------------------------------------------------------------------------
 

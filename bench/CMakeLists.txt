@@ -6,7 +6,7 @@ foreach(src IN LISTS RIGIDSWEEP_BENCH_SOURCES)
     continue()  # added below when CGAL is present
   endif()
   add_executable(bench_${name} ${src})
-  target_link_libraries(bench_${name} PRIVATE rigidsweep rigidsweep_config fmt::fmt)
+  target_link_libraries(bench_${name} PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt)
   set_target_properties(bench_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
 
@@ -17,7 +17,7 @@ if(RIGIDSWEEP_WITH_CGAL AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/speed_vs_cgal.cpp
   if(CGAL_FOUND)
     include(CGAL_Eigen3_support OPTIONAL)  # CGAL::Eigen3_support defines CGAL_EIGEN3_ENABLED
     add_executable(bench_speed_vs_cgal ${CMAKE_CURRENT_SOURCE_DIR}/speed_vs_cgal.cpp)
-    target_link_libraries(bench_speed_vs_cgal PRIVATE rigidsweep fmt::fmt CGAL::CGAL)
+    target_link_libraries(bench_speed_vs_cgal PRIVATE rigidsweep rigidsweep_util fmt::fmt CGAL::CGAL)
     if(TARGET CGAL::Eigen3_support)
       target_link_libraries(bench_speed_vs_cgal PRIVATE CGAL::Eigen3_support)
     else()

@@ -25,18 +25,16 @@
 #include <rigidsweep/sweep/sweeper.hpp>
 #include <string>
 #include <vector>
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using util::sz;
+using util::now_seconds;
 
 Vec2 rotate(const Vec2& p, double deg, const Vec2& c) {
   const double a = deg * std::numbers::pi / 180.0;
@@ -175,16 +173,16 @@ std::vector<Row> run_deform_cases(const std::vector<DeformCase>& cases, std::str
     for (Method m : methods) {
       DeformOptions o;
       o.method = m;
-      const double t0 = now();
+      const double t0 = now_seconds();
       Row row;
       try {
         // The faster of two runs: the first one also pays for cold caches on a shared machine.
         double t = std::numeric_limits<double>::infinity();
         DeformResult r;
         for (int run = 0; run < 2; ++run) {
-          const double t1 = now();
+          const double t1 = now_seconds();
           r = deform(c.mesh, c.handles, o);
-          t = std::min(t, now() - t1);
+          t = std::min(t, now_seconds() - t1);
         }
         double min_angle = std::numeric_limits<double>::infinity(), min_sj = min_angle, mean_sj = 0.0;
         for (const Face& f : c.mesh.faces) {
@@ -219,7 +217,7 @@ std::vector<Row> run_deform_cases(const std::vector<DeformCase>& cases, std::str
                      ""};
       }
       rows.push_back(std::move(row));
-      fmt::print(stderr, "  {} / {}: {} s\n", c.name, to_string(m), fixed(now() - t0, 2));
+      fmt::print(stderr, "  {} / {}: {} s\n", c.name, to_string(m), fixed(now_seconds() - t0, 2));
     }
   }
   return rows;
@@ -295,15 +293,15 @@ std::vector<Row> run_sweep_cases(const std::vector<SweepCase>& cases, std::strin
       spec.projection = m;
       SweepOptions so;
       so.check_hexes = false;  // counted here, so that a folded result is measured, not refused
-      const double t0 = now();
+      const double t0 = now_seconds();
       Row row;
       try {
         double t = std::numeric_limits<double>::infinity();
         SweepResult r;
         for (int run = 0; run < 2; ++run) {  // the faster of two runs, as above
-          const double t1 = now();
+          const double t1 = now_seconds();
           r = sweep(spec, so);
-          t = std::min(t, now() - t1);
+          t = std::min(t, now_seconds() - t1);
         }
         const std::vector<double> sj = hex_scaled_jacobians(r.mesh);
         double min_sj = std::numeric_limits<double>::infinity(), mean = 0.0;
@@ -333,7 +331,7 @@ std::vector<Row> run_sweep_cases(const std::vector<SweepCase>& cases, std::strin
             ""};
       }
       rows.push_back(std::move(row));
-      fmt::print(stderr, "  {} / {}: {} s\n", c.name, to_string(m), fixed(now() - t0, 2));
+      fmt::print(stderr, "  {} / {}: {} s\n", c.name, to_string(m), fixed(now_seconds() - t0, 2));
     }
   }
   return rows;
@@ -367,7 +365,7 @@ int main(int argc, char** argv) {
   }
   try {
     std::string sizes2, sizes3;
-    const double t0 = now();
+    const double t0 = now_seconds();
     const std::vector<Row> d = run_deform_cases(deform_cases(examples), sizes2);
     const std::vector<Row> s = run_sweep_cases(sweep_cases(), sizes3);
     std::string out;
@@ -382,7 +380,7 @@ int main(int argc, char** argv) {
         {"case", "projection", "end face inverted before untangling", "untangled", "end face min SJ",
          "layers", "inverted hexes", "min hex SJ", "mean hex SJ", "iterations", "time s"},
         s);
-    out += fmt::format("\nTotal {:.1f} s.\n", now() - t0);
+    out += fmt::format("\nTotal {:.1f} s.\n", now_seconds() - t0);
     fmt::print("{}", out);
     if (!markdown.empty()) {
       AtomicFile f(markdown);

@@ -17,13 +17,14 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
+#include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
 using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using util::seconds_since;
 
 /// Lower triangle of the uniform Laplacian of the triangulated bar (alternating diagonals, as
 /// bench_speed_vs_cgal's) plus 1e-3 on the diagonal: the pattern of the deformer's systems for

@@ -15,6 +15,7 @@
 
 #include "../apps/serve_session.hpp"
 #include "bar_case.hpp"
+#include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
 
@@ -22,7 +23,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  return 1e3 * util::seconds_since(t);
 }
 
 double percentile(std::vector<double> v, double p) {

@@ -34,6 +34,8 @@
 #include <vector>
 
 #include "bar_case.hpp"
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
 namespace fs = std::filesystem;
@@ -41,12 +43,8 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::seconds_since;
+using util::sz;
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
 constexpr double energy_tolerance = 1e-6;

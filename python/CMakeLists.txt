@@ -28,7 +28,7 @@ pybind11_add_module(rigidsweep_python MODULE NO_EXTRAS ${RIGIDSWEEP_PYTHON_SOURC
 set(RIGIDSWEEP_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/rigidsweep)
 set_target_properties(rigidsweep_python PROPERTIES OUTPUT_NAME _rigidsweep
   LIBRARY_OUTPUT_DIRECTORY ${RIGIDSWEEP_PYTHON_PACKAGE_DIR})
-target_link_libraries(rigidsweep_python PRIVATE rigidsweep rigidsweep_config fmt::fmt)
+target_link_libraries(rigidsweep_python PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt)
 # The outline mesher (GPL) only when the build has it, as the CLI does.
 if(TARGET rigidsweep_gmsh)
   target_link_libraries(rigidsweep_python PRIVATE rigidsweep_gmsh)

@@ -13,6 +13,7 @@
 #include <rigidsweep/mesh/topology.hpp>
 
 #include "common.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep::python {
 namespace {
@@ -230,9 +231,7 @@ py::tuple finish(DeformResult&& r, const DeformOptions& options, DeformReportCon
   return py::make_tuple(points_array(std::move(r.positions)), report);
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
+using util::seconds_since;
 
 std::vector<Vec2> targets_of(py::handle targets, std::size_t k) {
   std::vector<Vec2> t = to_points2(targets, "targets");

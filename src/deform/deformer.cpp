@@ -21,6 +21,9 @@
 #include "igarashi.hpp"
 #include "parallel.hpp"
 #include "siiv.hpp"
+#include "util/disjoint_sets.hpp"
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -32,8 +35,8 @@ using Clock = std::chrono::steady_clock;
 // Vertex-sized vectors of a solve, on huge pages when large (huge_pages.hpp).
 using CVec = detail::HugeVector<Complex>;
 
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using util::sz;
+using util::seconds_since;
 Complex to_c(const Vec2& p) { return {p.x(), p.y()}; }
 Vec2 to_v(Complex z) { return {z.real(), z.imag()}; }
 
@@ -54,22 +57,11 @@ struct System {
   CVec b, x;                         // workspaces
 };
 
-/// Union-find with path halving, over 0..n−1.
-struct DisjointSets {
-  std::vector<std::size_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), std::size_t{0}); }
-  std::size_t find(std::size_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  }
-  void unite(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
-};
-
 std::vector<Index> vertex_components(const PolyMesh2& mesh, Index& n_comp) {
-  DisjointSets sets(sz(mesh.n_vertices()));
+  util::DisjointSets sets(sz(mesh.n_vertices()));
   for (const Face& f : mesh.faces)
     for (int k = 1; k < f.size(); ++k) sets.unite(sz(f[k]), sz(f[0]));
-  std::vector<Index> label(sets.parent.size(), -1), comp(sets.parent.size(), -1);
+  std::vector<Index> label(sets.size(), -1), comp(sets.size(), -1);
   n_comp = 0;
   for (Index v = 0; v < mesh.n_vertices(); ++v) {
     const std::size_t r = sets.find(sz(v));
@@ -194,7 +186,7 @@ struct Deformer::Impl {
     init.valid = false;
   }
 
-  /// Rest shape of the energies for these targets (ALGORITHM.md §4, "Reference shape").
+  /// Rest shape of the energies for these targets (docs/METHOD.md §4, "Reference shape").
   Affine2 reference_map(std::span<const Vec2> targets) const {
     if (opt.reference == Reference::none || handles.empty()) return Affine2{};
     std::vector<Vec2> from;
@@ -627,7 +619,7 @@ struct Deformer::Impl {
   /// that motion.
   void guided_maps(std::span<const Vec2> targets, CVec& work) {
     const std::size_t nh = handles.size();
-    DisjointSets groups(nh);
+    util::DisjointSets groups(nh);
     for (const Face& f : rest.faces)
       for (int k = 0; k < f.size(); ++k) {
         const Index a = handle_slot[sz(f[k])], b = handle_slot[sz(f.next(k))];

@@ -7,10 +7,11 @@
 #include <cmath>
 
 #include "parallel.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep::detail {
 namespace {
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 Eigen::Vector2d vec(Complex z) { return {z.real(), z.imag()}; }
 
 /// Minimises (s − a)² + (d/s − b)² over s > 0: the root in (0, ∞) of s⁴ − a s³ + b d s − d²,

@@ -1,5 +1,5 @@
 #pragma once
-// E_EL, the elastic term (ALGORITHM.md §3): per element t a local linear map L_t and
+// E_EL, the elastic term (docs/METHOD.md §3): per element t a local linear map L_t and
 // Σ_{(i,j) ∈ P(t)} w_ij |(z_i − z_j) − L_t (s_i − s_j)|², L_t a rotation (ElasticModel::rigid, ARAP)
 // or the closest area-preserving map (ElasticModel::area, det L_t = 1). Internal to src/deform.
 #include <Eigen/Core>

@@ -8,6 +8,8 @@
 #include <rigidsweep/error.hpp>
 
 #include "complex_math.hpp"
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep::detail {
 namespace {
@@ -15,9 +17,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using Triplets = std::vector<Eigen::Triplet<double>>;
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 /// Splits the full symmetric matrix given by `t` (n_dof × n_dof) into free/constrained blocks and
 /// factorises the free block (lower triangle). `fixed[d]` marks the dofs of the handles.
@@ -80,7 +80,7 @@ void solve_reduced(ReducedSystem& sys, std::span<Complex> rhs, std::span<const C
   if (!sys.free_list.empty()) {
     const auto t0 = Clock::now();
     sys.factor.solve(sys.b, sys.x);
-    o.linear_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    o.linear_seconds += util::seconds_since(t0);
     ++o.linear_solves;
   }
   for (std::size_t f = 0; f < sys.free_list.size(); ++f) out[sz(sys.free_list[f])] = sys.x[f];

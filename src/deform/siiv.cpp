@@ -5,10 +5,11 @@
 #include <cmath>
 
 #include "parallel.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep::detail {
 namespace {
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 }  // namespace
 
 void SiivTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, bool quad_diagonals) {

@@ -1,5 +1,5 @@
 #pragma once
-// E_SIIV, the scale-invariant intrinsic variables term (ALGORITHM.md §2), assembled per face
+// E_SIIV, the scale-invariant intrinsic variables term (docs/METHOD.md §2), assembled per face
 // corner: for corner v with next vertex a and previous b, r = (z_b − z_v) − c (z_a − z_v),
 // c = (s_b − s_v)/(s_a − s_v). Internal to src/deform.
 #include <Eigen/SparseCore>
@@ -36,7 +36,7 @@ public:
   /// Direct energy Σ w |r|².
   double energy(std::span<const Complex> z) const;
   /// Local step of the local/global form: the best similarity per corner (returned in `S`) and
-  /// the energy at z, which equals energy(z) by the identity of ALGORITHM.md §4.
+  /// the energy at z, which equals energy(z) by the identity of docs/METHOD.md §4.
   double fit_similarities(std::span<const Complex> z, HugeVector<Complex>& S) const;
   /// Adds the local/global right-hand side for similarities S.
   void add_local_global_rhs(std::span<const Complex> S, std::span<Complex> rhs, double scale) const;

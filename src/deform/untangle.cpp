@@ -21,6 +21,9 @@
 #include <numeric>
 #include <unordered_set>
 #include <utility>
+#include "util/disjoint_sets.hpp"
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -28,7 +31,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 
 double orient(const Vec2& a, const Vec2& b, const Vec2& c) { return cross2(b - a, c - a); }
 
@@ -539,7 +542,7 @@ struct Budget {
   Clock::time_point t0;
   double max_seconds = 0.0;
   bool out() const {
-    return max_seconds > 0.0 && std::chrono::duration<double>(Clock::now() - t0).count() > max_seconds;
+    return max_seconds > 0.0 && util::seconds_since(t0) > max_seconds;
   }
 };
 
@@ -928,14 +931,10 @@ std::vector<BoundaryObstruction> find_boundary_obstructions(const PolyMesh2& mes
 
   // 4. A component whose boundary is entirely fixed must enclose positive area.
   {
-    std::vector<Index> parent(sz(mesh.n_vertices()));
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](Index a) {
-      while (parent[sz(a)] != a) a = parent[sz(a)] = parent[sz(parent[sz(a)])];
-      return a;
-    };
+    util::DisjointSets sets(sz(mesh.n_vertices()));
+    auto find = [&](Index a) { return static_cast<Index>(sets.find(sz(a))); };
     for (const Face& f : mesh.faces)
-      for (int k = 1; k < f.size(); ++k) parent[sz(find(f[k]))] = find(f[0]);
+      for (int k = 1; k < f.size(); ++k) sets.unite(sz(f[k]), sz(f[0]));
     std::vector<char> comp_free_boundary(sz(mesh.n_vertices()), 0);
     for (const BoundaryEdge& e : be_all)
       if (!fixed[sz(e.a)] || !fixed[sz(e.b)]) comp_free_boundary[sz(find(e.a))] = 1;
@@ -978,7 +977,7 @@ UntangleResult untangle(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<c
     res.inverted_after = static_cast<Index>(res.still_inverted.size());
     res.success = res.inverted_after == 0 && status != UntangleStatus::boundary_obstruction;
     res.min_quality_after = min_quality(mesh, x);
-    res.seconds = std::chrono::duration<double>(Clock::now() - budget.t0).count();
+    res.seconds = util::seconds_since(budget.t0);
     res.message = std::move(msg);
     return res;
   };

@@ -4,13 +4,12 @@
 #include <numbers>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/generators.hpp>
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 /// Appends quad (a b c d), reversed if it is clockwise at the given positions.
 void add_quad(PolyMesh2& m, Index a, Index b, Index c, Index d) {

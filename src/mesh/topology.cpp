@@ -6,11 +6,13 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include "util/disjoint_sets.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 
 constexpr double kMaxExtent = 1e100;
 constexpr double kMinExtent = 1e-100;
@@ -60,15 +62,6 @@ void flip_face(Face& f) {
     std::swap(f.v[1], f.v[3]);
 }
 
-struct UnionFind {
-  std::vector<Index> parent;
-  explicit UnionFind(Index n) : parent(sz(n)) { std::iota(parent.begin(), parent.end(), 0); }
-  Index find(Index a) {
-    while (parent[sz(a)] != a) a = parent[sz(a)] = parent[sz(parent[sz(a)])];
-    return a;
-  }
-  void unite(Index a, Index b) { parent[sz(find(a))] = find(b); }
-};
 
 }  // namespace
 
@@ -335,9 +328,9 @@ MeshTopology build_topology(const PolyMesh2& mesh) {
   const Index n = mesh.n_vertices(), m = mesh.n_faces();
   const HalfedgeIndex he(mesh);
 
-  UnionFind uf(n);
+  util::DisjointSets uf(sz(n));
   for (const Face& f : mesh.faces)
-    for (int k = 1; k < f.size(); ++k) uf.unite(f[0], f[k]);
+    for (int k = 1; k < f.size(); ++k) uf.unite(sz(f[0]), sz(f[k]));
   t.component_of_vertex.assign(sz(n), -1);
   std::vector<Index> label(sz(n), -1);
   std::vector<bool> used(sz(n), false);
@@ -345,7 +338,7 @@ MeshTopology build_topology(const PolyMesh2& mesh) {
     for (int k = 0; k < f.size(); ++k) used[sz(f[k])] = true;
   for (Index v = 0; v < n; ++v) {
     if (!used[sz(v)]) continue;
-    Index r = uf.find(v);
+    const auto r = static_cast<Index>(uf.find(sz(v)));
     if (label[sz(r)] < 0) label[sz(r)] = t.n_components++;
     t.component_of_vertex[sz(v)] = label[sz(r)];
   }

@@ -11,6 +11,7 @@
 #include <rigidsweep/sweep/correspondence.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <set>
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -20,9 +21,7 @@ constexpr double to_deg = 180.0 / pi;
 constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr double forbidden = 1e6;  // a cost that is only paid when nothing else is possible
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 /// A closed polyline with arc length, normalisation and interior angles (region on the left).
 struct LoopGeom {

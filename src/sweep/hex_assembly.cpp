@@ -5,13 +5,12 @@
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <unordered_set>
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 std::uint64_t edge_key(Index a, Index b) {
   if (a > b) std::swap(a, b);

@@ -8,18 +8,15 @@
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/layers.hpp>
 #include <rigidsweep/sweep/path.hpp>
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
-double now() {
-  using clock = std::chrono::steady_clock;
-  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
-}
+using util::now_seconds;
 
 struct Attempt {
   LayersMethod method = LayersMethod::linear;
@@ -40,7 +37,7 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
                         std::span<const Vec2> boundary_targets, std::span<const Vec2> projected,
                         const PathSpec& path, LayersMethod method, const DeformOptions& deform_options,
                         const UntangleOptions& untangle_options) {
-  const double t_start = now();
+  const double t_start = now_seconds();
   if (boundary.size() != boundary_targets.size() || projected.size() != source.points.size())
     throw InvalidInputError(
         "layers: the boundary, its targets and the projected face do not match the source");
@@ -72,7 +69,7 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
     Attempt a;
     a.method = m;
     for (std::size_t k = 1; k < L; ++k) {
-      const double t0 = now();
+      const double t0 = now_seconds();
       const double t = out.t[k];
       const std::vector<Vec2> b = layer_boundary(t);
       LayerReport rep;
@@ -122,7 +119,7 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
       for (const Face& f : source.faces) q = std::min(q, planar_scaled_jacobian(f, x));
       rep.stage.min_quality = q;
       a.min_quality = std::min(a.min_quality, q);
-      rep.stage.seconds = now() - t0;
+      rep.stage.seconds = now_seconds() - t0;
       a.inverted += rep.stage.inverted_before;
       a.interior.push_back(std::move(x));
       a.reports.push_back(std::move(rep));
@@ -159,18 +156,18 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
   // Whatever is still inverted is untangled layer by layer, the boundary fixed.
   for (std::size_t k = 0; k < chosen.interior.size(); ++k) {
     LayerReport& rep = chosen.reports[k];
-    const double t0 = now();
+    const double t0 = now_seconds();
     make_valid(source, chosen.interior[k], boundary, untangle_options,
                fmt::format("layer {} of {} (t = {:.4g}, {})", rep.layer, L, rep.t, rep.stage.method),
                rep.stage);
-    rep.stage.seconds += now() - t0;
+    rep.stage.seconds += now_seconds() - t0;
   }
   out.positions.reserve(L + 1);
   out.positions.push_back(source.points);
   for (auto& x : chosen.interior) out.positions.push_back(std::move(x));
   out.positions.push_back(std::move(end));
   out.reports = std::move(chosen.reports);
-  out.seconds = now() - t_start;
+  out.seconds = now_seconds() - t_start;
   return out;
 }
 

@@ -8,18 +8,15 @@
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/projection.hpp>
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
-double now() {
-  using clock = std::chrono::steady_clock;
-  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
-}
+using util::now_seconds;
 
 double min_planar_quality(const PolyMesh2& mesh, std::span<const Vec2> x) {
   double q = 1.0;
@@ -81,7 +78,7 @@ ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> bo
   if (boundary.size() != targets.size())
     throw InvalidInputError(
         fmt::format("projection: {} boundary nodes but {} targets", boundary.size(), targets.size()));
-  const double t0 = now();
+  const double t0 = now_seconds();
   check_boundary_feasible(source, boundary, targets, "projection");
   ProjectionResult out;
   out.report.method = std::string(to_string(method));
@@ -123,7 +120,7 @@ ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> bo
     out.report.inverted_elements_before = bad;
     out.report.min_quality = min_planar_quality(source, out.positions);
   }
-  out.report.seconds = now() - t0;
+  out.report.seconds = now_seconds() - t0;
   return out;
 }
 

@@ -8,18 +8,15 @@
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
-double now() {
-  using clock = std::chrono::steady_clock;
-  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
-}
+using util::now_seconds;
 
 PolyMesh2 drop_tags(PolyMesh2 m) {
   // Tags of a file do not survive a sweep (the hex mesh numbers its own nodes).
@@ -50,7 +47,7 @@ struct Sweeper::Impl {
 
   const PolyMesh2& get_source() {
     if (source) return *source;
-    const double t0 = now();
+    const double t0 = now_seconds();
     PolyMesh2 m;
     if (spec.source.mesh) {
       m = drop_tags(*spec.source.mesh);
@@ -83,14 +80,14 @@ struct Sweeper::Impl {
     source = std::move(m);
     topo = std::move(t);
     check_axis();
-    times.meshing = now() - t0;
+    times.meshing = now_seconds() - t0;
     return *source;
   }
 
   const Correspondence& get_corr() {
     if (corr) return *corr;
     get_source();
-    const double t0 = now();
+    const double t0 = now_seconds();
     if (spec.target.mesh) {
       PolyMesh2 tm = drop_tags(*spec.target.mesh);
       try {
@@ -104,24 +101,24 @@ struct Sweeper::Impl {
       corr =
           match_boundaries(*source, *topo, spec.target.loops, spec.target.hole_matching, spec.correspondence);
     }
-    times.correspondence = now() - t0;
+    times.correspondence = now_seconds() - t0;
     return *corr;
   }
 
   const ProjectionResult& get_proj() {
     if (proj) return *proj;
     get_corr();
-    const double t0 = now();
+    const double t0 = now_seconds();
     proj = project_face(*source, corr->boundary_nodes, corr->boundary_targets, spec.projection, spec.deform,
                         spec.untangle, true);
-    times.projection = now() - t0;
+    times.projection = now_seconds() - t0;
     return *proj;
   }
 
   const LayerStack& get_layers() {
     if (layers) return *layers;
     get_proj();
-    const double t0 = now();
+    const double t0 = now_seconds();
     // `deform` layers repeat the projection's energy (the plain affine projection has none: paper).
     DeformOptions lo = spec.deform;
     lo.method = spec.projection == ProjectionMethod::arap      ? Method::arap
@@ -129,7 +126,7 @@ struct Sweeper::Impl {
                                                                : Method::paper;
     layers = build_layers(*source, corr->boundary_nodes, corr->boundary_targets, proj->positions, spec.path,
                           spec.layers_method, lo, spec.untangle);
-    times.layers = now() - t0;
+    times.layers = now_seconds() - t0;
     return *layers;
   }
 };
@@ -167,12 +164,12 @@ SweepResult Sweeper::run() {
   Impl& s = *impl_;
   s.get_layers();
   SweepResult r;
-  double t0 = now();
+  double t0 = now_seconds();
   const auto frames = path_frames(s.spec.path, s.layers->t);
   r.mesh = assemble_hexes(*s.source, *s.topo, s.layers->positions, frames);
-  s.times.assembly = now() - t0;
+  s.times.assembly = now_seconds() - t0;
   if (s.options.check_hexes) {
-    t0 = now();
+    t0 = now_seconds();
     const std::vector<double> sj = hex_scaled_jacobians(r.mesh);
     HexCheck& c = r.hexes;
     c.done = true;
@@ -189,7 +186,7 @@ SweepResult Sweeper::run() {
       c.worst_layer = r.mesh.layer[sz(c.worst_hex)];
       for (Index v : r.mesh.hexes[sz(c.worst_hex)]) c.worst_centroid += r.mesh.nodes[sz(v)] / 8.0;
     }
-    s.times.check = now() - t0;
+    s.times.check = now_seconds() - t0;
     r.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
     if (c.n_inverted > 0)
       throw NoValidResultError(

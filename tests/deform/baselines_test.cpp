@@ -1,4 +1,4 @@
-// The baselines of ALGORITHM.md §7 as Deformer methods (docs/BASELINES.md): each one reproduces a
+// The baselines of docs/METHOD.md §7 as Deformer methods (docs/BASELINES.md): each one reproduces a
 // property from its paper.
 #include <gtest/gtest.h>
 
@@ -13,6 +13,7 @@
 
 #include "../../src/deform/igarashi.hpp"
 #include "bar_cases.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -21,9 +22,7 @@ using test::Elements;
 using test::make_bar;
 using test::rigid;
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 double total_area(const PolyMesh2& m, std::span<const Vec2> x) {
   double a = 0;

@@ -10,13 +10,14 @@
 #include <rigidsweep/quality/planar.hpp>
 
 #include "bar_cases.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
 using test::Elements;
 
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 
 struct Similarity {
   double s = 1.0;

@@ -14,13 +14,14 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::size_t sz(Index i) { return static_cast<std::size_t>(i); }
+using util::sz;
 
 // ---- independent checks -------------------------------------------------------------------------
 

@@ -1,4 +1,4 @@
-// Boundary correspondence (ALGORITHM.md §6.1): corners first, nearest suitable nodes, chord-length
+// Boundary correspondence (docs/METHOD.md §6.1): corners first, nearest suitable nodes, chord-length
 // placement, loop matching, and the cases where no valid face can exist.
 #include <gtest/gtest.h>
 
@@ -11,13 +11,12 @@
 #include <set>
 
 #include "sweep_test_util.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 Correspondence match(PolyMesh2& m, const std::vector<Loop2>& target,
                      HoleMatching h = HoleMatching::centroid) {

@@ -11,6 +11,7 @@
 #include <rigidsweep/sweep/sweeper.hpp>
 
 #include "sweep_test_util.hpp"
+#include "util/index.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -20,9 +21,7 @@ using test::hex_figures;
 using test::square_loop;
 using test::star_loop;
 
-std::size_t sz(Index i) {
-  return static_cast<std::size_t>(i);
-}
+using util::sz;
 
 SweepSpec extrude_spec(PolyMesh2 source, std::vector<Loop2> target, double length, Index layers,
                        double twist = 0.0) {

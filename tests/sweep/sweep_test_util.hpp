@@ -1,6 +1,6 @@
 #pragma once
 // Shared helpers of the sweep tests: outlines and an independent hex scaled Jacobian (Verdict's
-// nine samples, written from the definition in ALGORITHM.md §6.5, not from quality/).
+// nine samples, written from the definition in docs/METHOD.md §6.5, not from quality/).
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>

@@ -24,7 +24,7 @@ enum class ConstraintMode {
   soft,  ///< κ·|z_k − p_k|² penalties, κ = soft_weight × mean diagonal
 };
 
-/// Rest shape of both energies (ALGORITHM.md §4, "Reference shape").
+/// Rest shape of both energies (docs/METHOD.md §4, "Reference shape").
 enum class Reference {
   none,        ///< the input mesh
   similarity,  ///< the least-squares similarity image of the rest mesh fitted to the handles
@@ -43,7 +43,7 @@ enum class ElasticWeights {
   uniform,    ///< every pair weight 1
 };
 
-/// What the elastic term's local step fits to each element (ALGORITHM.md §3; docs/DEFORM.md).
+/// What the elastic term's local step fits to each element (docs/METHOD.md §3; docs/DEFORM.md).
 enum class ElasticModel {
   area,   ///< the closest area-preserving map (det = 1): with E_SIIV's similarity term, only
           ///< rigid motions cost nothing, and bent bars keep their element areas (default)

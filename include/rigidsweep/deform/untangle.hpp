@@ -1,5 +1,5 @@
 #pragma once
-// Untangling of planar tri/quad meshes with fixed vertices (ALGORITHM.md §5, docs/UNTANGLE.md):
+// Untangling of planar tri/quad meshes with fixed vertices (docs/METHOD.md §5, docs/UNTANGLE.md):
 // a cheap local pass (move a vertex into the kernel of its star) and a global pass that minimises
 // the regularised foldover-free energy of Garanzha et al. 2021 with a damped Newton method.
 #include <rigidsweep/mesh/poly_mesh2.hpp>
@@ -119,7 +119,7 @@ struct UntangleResult {
 };
 
 /// Moves the free vertices of x so that every face becomes valid: a triangle's signed area > 0, a
-/// quad's four corner cross products > 0 (ALGORITHM.md §5). Fixed vertices keep their coordinates
+/// quad's four corner cross products > 0 (docs/METHOD.md §5). Fixed vertices keep their coordinates
 /// bit for bit. Faces that are valid and whose vertices are not optimised are not touched; when
 /// nothing is invalid, x is returned unchanged. On failure x holds the iterate with the fewest
 /// invalid faces.

@@ -1,5 +1,5 @@
 #pragma once
-// Boundary correspondence (ALGORITHM.md §6.1): which point of the target outline each boundary
+// Boundary correspondence (docs/METHOD.md §6.1): which point of the target outline each boundary
 // node of the source face goes to. Loops are matched (outer to outer, holes by centroid or
 // order), orientation is kept, corners are matched first and the other nodes are placed by
 // normalised cumulative chord length between matched pairs.

@@ -1,5 +1,5 @@
 #pragma once
-// Hexahedra from stacked layers (ALGORITHM.md §6.4).
+// Hexahedra from stacked layers (docs/METHOD.md §6.4).
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/mesh/topology.hpp>
 #include <rigidsweep/sweep/path.hpp>

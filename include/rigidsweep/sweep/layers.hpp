@@ -1,5 +1,5 @@
 #pragma once
-// The interior layers of a sweep (ALGORITHM.md §6.3): boundary nodes from the linking sides,
+// The interior layers of a sweep (docs/METHOD.md §6.3): boundary nodes from the linking sides,
 // interior nodes by linear blend, two-sided affine blend or deformation; each layer made valid.
 #include <rigidsweep/sweep/projection.hpp>
 #include <span>

@@ -1,5 +1,5 @@
 #pragma once
-// Projection of the source face onto the target outline (ALGORITHM.md §6.2) and the validity
+// Projection of the source face onto the target outline (docs/METHOD.md §6.2) and the validity
 // stage that follows every deformation in the sweep (§5): check, untangle, or fail naming the
 // element.
 #include <rigidsweep/deform/untangle.hpp>

@@ -63,7 +63,7 @@ struct PathSpec {
   double twist_deg = 0.0;
 };
 
-/// How the source face is deformed onto the target outline (ALGORITHM.md §6.2).
+/// How the source face is deformed onto the target outline (docs/METHOD.md §6.2).
 enum class ProjectionMethod {
   paper,    ///< SIIV + elastic energy relative to the source's affine image (default)
   arap,     ///< ARAP relative to the affine image
@@ -91,7 +91,7 @@ struct CorrespondenceOptions {
 };
 
 /// The deformer options a sweep starts from: the paper method (E_SIIV + ω·E_EL) with the
-/// rotation-fitting elastic term of ALGORITHM.md §3 (ElasticModel::rigid) and ω = 100, which gave
+/// rotation-fitting elastic term of docs/METHOD.md §3 (ElasticModel::rigid) and ω = 100, which gave
 /// the best projections of the options measured in docs/SWEEP.md ("Choice of the projection
 /// defaults"); the library's own defaults (area model, ω = 500) suit interactive bending.
 DeformOptions default_sweep_deform_options();
