@@ -516,9 +516,8 @@ int main(int argc, char** argv) {
     fmt::print("  {:<25} {:>13} {:>9} {:>9} {:>9} {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:>8} {:>9}\n", "tool",
                "form/solver", "setup s", "factor s", "iter ms", "iters", "stop", "solve ms", "iter/solve",
                "total s", "job s", "inverted", "peak MiB");
-    // arap first, while the machine's free memory is least fragmented: the paper runs before it
-    // took 3.5 GB at 1M, after which arap's huge pages came slower (setup 11.7 against 8.4–8.9 s,
-    // solves 187 against 140–151 ms in one run).
+    // arap first, while the machine's free memory is least fragmented: after the paper runs'
+    // gigabytes arap got fewer huge pages and ran slower (docs/BENCHMARKS.md, "Why arap runs first").
     // arap's child also times the bare solve once its deform() has returned (its Deformer gone),
     // in the same process and memory state: the floor the iteration is compared with.
     const Figures arap = in_child([&] {

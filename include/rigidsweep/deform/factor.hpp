@@ -1,6 +1,6 @@
 #pragma once
 // Sparse Cholesky factor of a real symmetric or complex Hermitian positive-definite matrix
-// (SuiteSparse CHOLMOD, supernodal, fill-reducing ordering). The symbolic analysis is kept, so a
+// (SuiteSparse CHOLMOD, simplicial or supernodal, fill-reducing ordering). The symbolic analysis is kept, so a
 // matrix with the same pattern refactorises numerically only.
 #include <Eigen/SparseCore>
 
@@ -26,15 +26,15 @@ struct FactorOptions {
   FactorKind kind = FactorKind::automatic;
   /// Threads OpenBLAS may use inside this factor's calls (restored afterwards); 0 leaves BLAS as
   /// it is. 1 by default: the supernodal kernels are small, and OpenBLAS threads spinning next to
-  /// the deformer's own threads doubled the run time on 2 cores (docs/BENCHMARKS.md).
+  /// the deformer's own threads cost more than they gave (docs/BENCHMARKS.md, "Tried and dropped").
   int blas_threads = 1;
   /// automatic kind, complex matrices: supernodal once the factorisation costs at least this
-  /// many flops per entry of L (CHOLMOD's own default is 40). 250 keeps planar meshes up to
-  /// ~300k vertices simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md).
+  /// many flops per entry of L (CHOLMOD's own default is 40). 250 keeps mid-sized planar meshes
+  /// simplicial, whose triangular solves are the faster ones (docs/BENCHMARKS.md, "Factor kinds").
   double supernodal_switch = 250.0;
-  /// The same for real matrices, whose simplicial factorisation stays competitive for longer:
-  /// on the 1M-vertex bar (flops / entry 387) a 38-iteration arap run costs the same either way
-  /// (4–5 s more factorisation, solves 1.6× faster), and every further solve is cheaper.
+  /// The same for real matrices, whose simplicial factorisation stays competitive for longer: a
+  /// slower factorisation is won back by faster solves, and every further solve is cheaper
+  /// (docs/BENCHMARKS.md, "Factor kinds").
   double supernodal_switch_real = 1000.0;
 };
 

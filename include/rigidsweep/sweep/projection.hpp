@@ -1,7 +1,7 @@
 #pragma once
 // Projection of the source face onto the target outline (docs/METHOD.md §6.2) and the validity
-// stage that follows every deformation in the sweep (§5): check, untangle, or fail naming the
-// element.
+// stage that follows every deformation in the sweep (docs/METHOD.md §5): check, untangle, or fail
+// naming the element.
 #include <rigidsweep/deform/untangle.hpp>
 #include <rigidsweep/sweep/spec.hpp>
 #include <span>

@@ -73,7 +73,7 @@ enum class ProjectionMethod {
   igarashi, ///< Igarashi et al. 2005 two-step relative to the affine image (docs/BASELINES.md)
 };
 
-/// How the interior nodes of the layers between the end faces are placed (§6.3).
+/// How the interior nodes of the layers between the end faces are placed (docs/METHOD.md §6.3).
 enum class LayersMethod {
   automatic,     ///< the better valid blend of linear / affine_blend, else deform (default; layers.hpp)
   linear,        ///< (1 − t)·source + t·end face
