@@ -1,7 +1,7 @@
 #pragma once
 // Sparse Cholesky factor of a real symmetric or complex Hermitian positive-definite matrix
-// (SuiteSparse CHOLMOD, simplicial or supernodal, fill-reducing ordering). The symbolic analysis is kept, so a
-// matrix with the same pattern refactorises numerically only.
+// (SuiteSparse CHOLMOD, simplicial or supernodal, fill-reducing ordering). The symbolic analysis
+// is kept, so a matrix with the same pattern refactorises numerically only.
 #include <Eigen/SparseCore>
 
 #include <complex>
