@@ -20,6 +20,7 @@ option(RIGIDSWEEP_WITH_PYTHON "Build the Python module for RIGIDSWEEP_PYTHON (py
 set(RIGIDSWEEP_PYTHON /usr/bin/python3 CACHE FILEPATH "Python for the module and the Python tests")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)  # install destinations (bin, lib, include): cmake/install.cmake, apps/
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -78,7 +79,7 @@ target_link_libraries(rigidsweep INTERFACE rigidsweep_sweep rigidsweep_deform ri
 file(GLOB_RECURSE RIGIDSWEEP_CONFIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/config/*.cpp)
 add_library(rigidsweep_config ${RIGIDSWEEP_CONFIG_SOURCES})
 target_link_libraries(rigidsweep_config PUBLIC rigidsweep
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:rigidsweep_util>)
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:rigidsweep_util>)
 set_target_properties(rigidsweep_config PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- optional outline meshing through the Gmsh SDK (GPL) ---------------------------------------
@@ -106,6 +107,8 @@ add_subdirectory(apps)
 if(RIGIDSWEEP_WITH_PYTHON)
   add_subdirectory(python)
 endif()
+# ---- `cmake --install`, find_package(rigidsweep), rigidsweep.pc (before tests/install uses them) --
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/install.cmake)
 
 if(RIGIDSWEEP_BUILD_TESTS)
   enable_testing()
@@ -119,3 +122,6 @@ endif()
 if(RIGIDSWEEP_FUZZ OR RIGIDSWEEP_BUILD_TESTS)
   add_subdirectory(fuzz)
 endif()
+
+# ---- the .deb (`cpack -G DEB`, docs/ARCHITECTURE.md) -------------------------------------------
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/packaging.cmake)

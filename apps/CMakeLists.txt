@@ -82,3 +82,6 @@ else()
   list(FILTER cli_sources EXCLUDE REGEX "/serve[^/]*\\.cpp$")
   set_target_properties(rigidsweep_cli PROPERTIES SOURCES "${cli_sources}")
 endif()
+
+# `cmake --install`: the CLI into <prefix>/bin (component cli; cmake/install.cmake has the rest).
+install(TARGETS rigidsweep_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)

@@ -10,9 +10,9 @@
 namespace rigidsweep {
 namespace {
 
-using detail::Names;
-using detail::name_of;
-using detail::parse_name;
+using enum_names::Names;
+using enum_names::name_of;
+using enum_names::parse_name;
 
 constexpr Names<Method, 6> method_names{{{Method::paper, "paper"},
                                          {Method::siiv, "siiv"},

@@ -11,9 +11,9 @@
 namespace rigidsweep {
 namespace {
 
-using detail::Names;
-using detail::name_of;
-using detail::parse_name;
+using enum_names::Names;
+using enum_names::name_of;
+using enum_names::parse_name;
 
 constexpr Names<PathType, 3> path_names{
     {{PathType::extrude, "extrude"}, {PathType::revolve, "revolve"}, {PathType::guide, "guide"}}};

@@ -1,0 +1,28 @@
+# cmake -DBUILD=<build> -DPREFIX=<scratch prefix> -DEXPECTED=<a|b|...> -P install_tree.cmake:
+# installs the build tree into PREFIX and checks the files it must and must not hold.
+file(REMOVE_RECURSE ${PREFIX})
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD} --prefix ${PREFIX}
+  RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "cmake --install ${BUILD} --prefix ${PREFIX} failed (${rc})")
+endif()
+string(REPLACE "|" ";" expected "${EXPECTED}")
+foreach(f IN LISTS expected)
+  if(NOT EXISTS ${PREFIX}/${f})
+    message(SEND_ERROR "not installed: ${f}")
+  endif()
+endforeach()
+# src/util/ is private: neither its headers nor its target may be installed.
+file(GLOB_RECURSE util_headers ${PREFIX}/*/util/*.hpp)
+if(util_headers)
+  message(SEND_ERROR "private headers installed: ${util_headers}")
+endif()
+file(GLOB_RECURSE exports ${PREFIX}/*Targets*.cmake)
+foreach(f IN LISTS exports)
+  file(READ ${f} text)
+  if(text MATCHES "rigidsweep_util" OR text MATCHES "${BUILD}")
+    message(SEND_ERROR "${f} refers to rigidsweep_util or to the build tree")
+  endif()
+endforeach()
+list(LENGTH expected n)
+message("installed into ${PREFIX}; ${n} expected files present")
