@@ -83,6 +83,7 @@ if(OpenMP_CXX_FOUND)
 endif()
 # Relocatable: the prefix is found from the .pc's own folder, so --prefix at install time works.
 file(RELATIVE_PATH RIGIDSWEEP_PC_PREFIX /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
+string(REGEX REPLACE "/$" "" RIGIDSWEEP_PC_PREFIX "${RIGIDSWEEP_PC_PREFIX}")
 configure_file(${CMAKE_CURRENT_LIST_DIR}/rigidsweep.pc.in ${PROJECT_BINARY_DIR}/rigidsweep.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/rigidsweep.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig
   COMPONENT development)

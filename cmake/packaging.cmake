@@ -1,7 +1,7 @@
 # `cpack -G DEB` (run in the build folder): one Debian 12 package, rigidsweep, with the CLI, the
 # static libraries, the headers, the CMake package and rigidsweep.pc under /usr. The Python module
-# is not in it (Debian's python3 looks in /usr/lib/python3/dist-packages; install it with
-# `cmake --install build --component python`).
+# is not in it (it is built for one interpreter version and would pull in python3-numpy; install it
+# with `cmake --install build --component python`). tests/install/deb.cmake checks the package.
 set(CPACK_PACKAGE_NAME rigidsweep)
 set(CPACK_PACKAGE_VENDOR "rigidsweep")
 set(CPACK_PACKAGE_CONTACT "rigidsweep maintainers <rigidsweep@localhost>")
@@ -10,11 +10,16 @@ set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
 set(CPACK_RESOURCE_FILE_LICENSE ${PROJECT_SOURCE_DIR}/LICENSE)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_GENERATOR DEB)
-set(CPACK_COMPONENTS_ALL cli development)
+# One package of these components (CPACK_COMPONENTS_ALL does not filter a monolithic package; the
+# project list, one entry per component, does).
+set(components cli development)
 if(TARGET rigidsweep_gmsh)
-  list(APPEND CPACK_COMPONENTS_ALL gmsh)
+  list(APPEND components gmsh)
 endif()
-# One package, not one per component.
+set(CPACK_INSTALL_CMAKE_PROJECTS "")
+foreach(c IN LISTS components)
+  list(APPEND CPACK_INSTALL_CMAKE_PROJECTS ${PROJECT_BINARY_DIR} ${PROJECT_NAME} ${c} /)
+endforeach()
 set(CPACK_DEB_COMPONENT_INSTALL OFF)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)

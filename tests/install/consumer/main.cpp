@@ -1,9 +1,8 @@
 // A program outside the project, built against the installed rigidsweep (tests/install): bends a
 // bar by lifting its right end and checks the result.
+#include <cstdio>
 #include <rigidsweep/deform/deformer.hpp>
 #include <rigidsweep/mesh/generators.hpp>
-
-#include <cstdio>
 #include <vector>
 
 int main() {
