@@ -8,9 +8,11 @@
 #   install.deb              `cpack -G DEB`, its control data and contents, the CLI extracted and run
 set(prefix ${CMAKE_CURRENT_BINARY_DIR}/prefix)
 set(scripts ${CMAKE_CURRENT_SOURCE_DIR})
-# The consumers are compiled the way the project is (same compiler, ccache if the build uses it).
+# The consumers are compiled the way the project is: same compiler, ccache if the build uses it,
+# and the project's flags (a sanitizer build's libraries need the sanitizer at the consumer's link).
 set(consumer_args -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DPREFIX=${prefix}
-  -DCXX=${CMAKE_CXX_COMPILER} "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  -DCXX=${CMAKE_CXX_COMPILER} "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}"
+  "-DCXXFLAGS=${CMAKE_CXX_FLAGS}" "-DLDFLAGS=${CMAKE_EXE_LINKER_FLAGS}")
 
 # ---- every public header alone: one generated translation unit per header ----------------------
 file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include

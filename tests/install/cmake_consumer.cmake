@@ -1,4 +1,5 @@
 # cmake -DSOURCE=consumer -DPREFIX=<installed prefix> -DWORK=<scratch> -DCXX=.. [-DLAUNCHER=..]
+#   [-DCXXFLAGS=.. -DLDFLAGS=..]
 #   -P cmake_consumer.cmake: configures consumer/ against PREFIX only, builds it and runs it.
 file(REMOVE_RECURSE ${WORK})
 function(run)
@@ -10,6 +11,7 @@ function(run)
 endfunction()
 run(${CMAKE_COMMAND} -S ${SOURCE} -B ${WORK} -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=${CXX}
     -DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER} -DCMAKE_PREFIX_PATH=${PREFIX}
+    "-DCMAKE_CXX_FLAGS=${CXXFLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${LDFLAGS}"
     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF)
 # The package must come from the prefix, not from the build tree or the system.
 file(STRINGS ${WORK}/CMakeCache.txt found REGEX "^rigidsweep_DIR:")

@@ -1,5 +1,5 @@
 # cmake -DSOURCE=consumer -DPREFIX=<installed prefix> -DLIBDIR=lib -DWORK=<scratch> -DCXX=..
-#   -DPKG_CONFIG=.. [-DLAUNCHER=..] -P pkgconfig_consumer.cmake:
+#   -DPKG_CONFIG=.. [-DLAUNCHER=.. -DCXXFLAGS=.. -DLDFLAGS=..] -P pkgconfig_consumer.cmake:
 # builds consumer/main.cpp with `c++ main.cpp $(pkg-config --cflags --libs rigidsweep)` and runs it.
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
@@ -11,7 +11,9 @@ if(NOT rc EQUAL 0)
 endif()
 message("pkg-config --cflags --libs rigidsweep: ${flags}")
 separate_arguments(flags UNIX_COMMAND "${flags}")
-execute_process(COMMAND ${LAUNCHER} ${CXX} -std=c++20 -O2 ${SOURCE}/main.cpp ${flags} -o ${WORK}/consumer
+separate_arguments(project_flags UNIX_COMMAND "${CXXFLAGS} ${LDFLAGS}")
+execute_process(COMMAND ${LAUNCHER} ${CXX} -std=c++20 -O2 ${project_flags} ${SOURCE}/main.cpp ${flags}
+                        -o ${WORK}/consumer
   RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "compiling the consumer with the pkg-config flags failed (${rc})")
