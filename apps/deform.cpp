@@ -1,9 +1,11 @@
 // `rigidsweep deform MESH --handles H.json -o OUT [--report R.json] [--svg P.svg]` (docs/CLI.md).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <rigidsweep/config/deform_option_table.hpp>
 #include <rigidsweep/config/deform_report.hpp>
 #include <rigidsweep/config/handles.hpp>
 #include <rigidsweep/deform/deformer.hpp>
@@ -13,6 +15,8 @@
 #include <rigidsweep/mesh/topology.hpp>
 #include <string>
 #include <utility>
+#include <variant>
+#include <vector>
 
 #include "cli_common.hpp"
 #include "subcommands.hpp"
@@ -22,51 +26,68 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The flags of deform_option_table(), one per row (--max-iterations, with the aliases as more
+// names of the same flag; a boolean as --anderson / --no-anderson), holding their values until
+// apply() puts the ones given on top of a DeformOptions.
+class DeformOptionFlags {
+public:
+  void add_to(CLI::App& sub, const std::string& group) {
+    const DeformOptions defaults;
+    const auto table = deform_option_table();
+    values_.reserve(table.size());  // the flags bind into the variants: no reallocation after this
+    for (const DeformOptionRow& row : table) values_.push_back(row.get(defaults));
+    for (std::size_t i = 0; i < table.size(); ++i) {
+      const DeformOptionRow& row = table[i];
+      std::string names = option_flag(row.name);
+      for (std::string_view alias : row.aliases) names += "," + option_flag(alias);
+      std::string help(row.help);
+      if (row.choices) help += ": " + fmt::format("{}", fmt::join(row.choices(), " | "));
+      help += fmt::format(" (default {})", option_value_text(values_[i]));
+      OptionValue& v = values_[i];
+      CLI::Option* flag = nullptr;
+      switch (row.type) {
+        case OptionType::number:
+          flag = sub.add_option(names, std::get<double>(v), help)->type_name("FLOAT");
+          break;
+        case OptionType::integer:
+          flag = sub.add_option(names, std::get<std::int64_t>(v), help)->type_name("INT");
+          break;
+        case OptionType::choice:
+          flag = sub.add_option(names, std::get<std::string>(v), help)->type_name("NAME");
+          break;
+        case OptionType::boolean:
+          flag = sub.add_flag(names + ",!" + option_flag(fmt::format("no_{}", row.name)), std::get<bool>(v), help);
+          break;
+      }
+      flags_.push_back(flag->group(group));
+    }
+  }
+
+  /// `o` with the flags given on the command line (and only those) applied.
+  DeformOptions apply(DeformOptions o) const {
+    const auto table = deform_option_table();
+    for (std::size_t i = 0; i < table.size(); ++i)
+      if (flags_[i]->count() > 0) table[i].set(o, values_[i]);
+    return o;
+  }
+
+private:
+  std::vector<OptionValue> values_;
+  std::vector<CLI::Option*> flags_;
+};
+
 struct DeformArgs {
   std::string mesh;
   std::string handles;
   std::string output;
   std::string report;
   std::string svg;
-  std::string method;
-  double omega = 0.0;
-  int iterations = 0;
-  double tolerance = 0.0;
-  double energy_tolerance = 0.0;
-  std::string constraints;
-  double soft_weight = 0.0;
-  std::string reference;
-  std::string formulation;
-  std::string weights;
-  std::string elastic;
-  std::string initial;
-  bool quad_diagonals = false;
-  bool no_anderson = false;
+  DeformOptionFlags options;
   bool quiet = false;
   bool fail_on_inverted = false;
   int msh_version = 41;
   bool binary = false;
 };
-
-// Applies the flags given on the command line (and only those) on top of `o`.
-DeformOptions apply_flags(const CLI::App& sub, const DeformArgs& a, DeformOptions o) {
-  auto given = [&](const char* name) { return sub.count(name) > 0; };
-  if (given("--method")) o.method = parse_method(a.method);
-  if (given("--omega")) o.omega = a.omega;
-  if (given("--iterations")) o.max_iterations = a.iterations;
-  if (given("--tolerance")) o.move_tolerance = a.tolerance;
-  if (given("--energy-tolerance")) o.energy_tolerance = a.energy_tolerance;
-  if (given("--constraints")) o.constraints = parse_constraint_mode(a.constraints);
-  if (given("--soft-weight")) o.soft_weight = a.soft_weight;
-  if (given("--reference")) o.reference = parse_reference(a.reference);
-  if (given("--formulation")) o.formulation = parse_formulation(a.formulation);
-  if (given("--weights")) o.elastic_weights = parse_elastic_weights(a.weights);
-  if (given("--elastic")) o.elastic_model = parse_elastic_model(a.elastic);
-  if (given("--initial")) o.initial = parse_initial_guess(a.initial);
-  if (given("--quad-diagonals")) o.quad_diagonals = true;
-  if (given("--no-anderson")) o.anderson = false;
-  return o;
-}
 
 std::string id_list(const std::vector<Index>& ids, std::size_t max_shown = 20) {
   std::string s;
@@ -83,11 +104,11 @@ std::string method_text(const DeformOptions& o) {
   return s;
 }
 
-void run_deform(const CLI::App& sub, const DeformArgs& a) {
+void run_deform(const DeformArgs& a) {
   const Stopwatch total;
 
   // ---- everything that can be checked before reading anything --------------------------------
-  const DeformOptions flag_options = apply_flags(sub, a, DeformOptions{});
+  const DeformOptions flag_options = a.options.apply(DeformOptions{});
   try {
     check_options(flag_options);
   } catch (const InvalidInputError& e) {
@@ -143,7 +164,7 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
   }
   throw_if_interrupted();
   const HandleFile handle_file = read_handle_file(handles_path, mesh, DeformOptions{});
-  DeformOptions options = apply_flags(sub, a, handle_file.options);
+  DeformOptions options = a.options.apply(handle_file.options);
   check_options(options);
   const double read_seconds = read_clock.seconds();
 
@@ -264,20 +285,7 @@ void run_deform(const CLI::App& sub, const DeformArgs& a) {
 }  // namespace
 
 void add_deform_command(CLI::App& app) {
-  const DeformOptions d;
   auto args = std::make_shared<DeformArgs>();
-  args->method = to_string(d.method);
-  args->omega = d.omega;
-  args->iterations = d.max_iterations;
-  args->tolerance = d.move_tolerance;
-  args->energy_tolerance = d.energy_tolerance;
-  args->constraints = to_string(d.constraints);
-  args->soft_weight = d.soft_weight;
-  args->reference = to_string(d.reference);
-  args->formulation = to_string(d.formulation);
-  args->weights = to_string(d.elastic_weights);
-  args->elastic = to_string(d.elastic_model);
-  args->initial = to_string(d.initial);
 
   CLI::App* sub = app.add_subcommand("deform",
                                      "Deform a planar tri/quad mesh as rigidly as possible so that its "
@@ -285,8 +293,9 @@ void add_deform_command(CLI::App& app) {
   sub->footer(
       "\nThe handle file lists vertex handles {\"vertex\": 12, \"position\": [x, y]} and region handles\n"
       "{\"region\": {\"box\": [x0, y0, x1, y1]} or {\"disk\": [cx, cy, r]}, \"translate\": [dx, dy],\n"
-      "\"rotate_deg\": a, \"about\": [cx, cy]}; an optional \"options\" object takes the flags above\n"
-      "(flags given on the command line win). See docs/CLI.md.\n"
+      "\"rotate_deg\": a, \"about\": [cx, cy]}; an optional \"options\" object takes the Method options\n"
+      "above in snake_case (\"max_iterations\": 50 for --max-iterations 50; flags given on the command\n"
+      "line win). See docs/CLI.md.\n"
       "Example: rigidsweep deform examples/bar.obj --handles examples/bar_bend90.json -o bar_bent.obj");
 
   sub->add_option("MESH", args->mesh, "Input mesh (.obj .off .msh .vtk)")->required()->type_name("FILE");
@@ -301,51 +310,7 @@ void add_deform_command(CLI::App& app) {
                   "Write an SVG preview (rest mesh, deformed mesh, handles, inverted elements)")
       ->type_name("FILE");
 
-  const auto group = "Method";
-  sub->add_option("--method", args->method, "paper | siiv | arap | igarashi | affine | laplace")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--omega", args->omega, "Weight of the elastic energy against SIIV (paper method), > 0")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--iterations,--max-iterations", args->iterations, "Maximum number of iterations")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--tolerance", args->tolerance, "Stop when the largest vertex move < this x bbox diagonal")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--energy-tolerance", args->energy_tolerance,
-                  "Stop when the relative energy decrease < this")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--constraints", args->constraints, "hard (handles met exactly) | soft (penalty)")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--soft-weight", args->soft_weight, "Penalty weight of soft constraints, x mean diagonal")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--reference", args->reference,
-                  "Rest shape: none | similarity | affine (fitted to the handles)")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--formulation", args->formulation, "auto | direct | local-global")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--weights", args->weights, "Elastic edge weights: cotangent | uniform")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--elastic", args->elastic,
-                  "Elastic term of the paper method: area (area-preserving fit) | rigid (rotations)")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_option("--initial", args->initial, "Initial guess: auto (arap: guided; paper: siiv) | siiv | harmonic | guided | rest | previous")
-      ->capture_default_str()
-      ->group(group);
-  sub->add_flag("--quad-diagonals", args->quad_diagonals,
-                "SIIV on quads also ties each corner to its diagonal")
-      ->group(group);
-  sub->add_flag("--no-anderson", args->no_anderson, "No Anderson acceleration of the iterations")
-      ->group(group);
+  args->options.add_to(*sub, "Method");
 
   const auto out_group = "Output";
   sub->add_flag("--fail-on-inverted", args->fail_on_inverted,
@@ -357,7 +322,7 @@ void add_deform_command(CLI::App& app) {
   sub->add_flag("--binary", args->binary, "Binary .msh output")->group(out_group);
   sub->add_flag("-q,--quiet", args->quiet, "Print only warnings and errors")->group(out_group);
 
-  sub->callback([sub, args] { run_deform(*sub, *args); });
+  sub->callback([args] { run_deform(*args); });
 }
 
 }  // namespace rigidsweep::cli

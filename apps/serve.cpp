@@ -85,12 +85,6 @@ public:
     return v.get<std::string>();
   }
 
-  double real(const char* key) const {
-    const Json& v = get(key);
-    if (!v.is_number()) throw ApiError{400, fmt::format("'{}' must be a number", key)};
-    return v.get<double>();
-  }
-
   std::vector<Index> indices(const char* key) const {
     const Json& v = get(key);
     if (!v.is_array()) throw ApiError{400, fmt::format("'{}' must be an array of vertex indices", key)};
@@ -331,12 +325,10 @@ void add_routes(httplib::Server& server, ServeState& state, std::mutex& m) {
   server.Post("/api/drag", solve(true));
   server.Post("/api/settle", solve(false));
   server.Post("/api/options", api(m, [&](const httplib::Request& req) {
-                const Body b(req, {"method", "omega"});
+                // Any option of deform_option_table(), read as a handle file's "options" object.
                 serve::DeformSession& s = state.deform();
-                DeformOptions o = s.options();
-                if (b.has("method")) o.method = parse_method(b.string("method"));
-                if (b.has("omega")) o.omega = b.real("omega");
-                s.set_options(o);
+                s.set_options(deform_options_from_json(req.body.empty() ? std::string_view("{}") : req.body,
+                                                       "the request body", s.options()));
                 if (!s.handles().empty()) s.settle();
                 return s.state_json();
               }));

@@ -1,11 +1,13 @@
 // deform(), Deformer and read_handles() (deform/deformer.hpp, config/handles.hpp).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <rigidsweep/config/deform_option_table.hpp>
 #include <rigidsweep/config/deform_report.hpp>
 #include <rigidsweep/config/handles.hpp>
 #include <rigidsweep/deform/deformer.hpp>
@@ -18,14 +20,7 @@
 namespace rigidsweep::python {
 namespace {
 
-// ---- options: the keys of handle files' "options" object (docs/CLI.md) ----------------------------
-
-struct OptionSpec {
-  const char* name;
-  const char* help;
-  std::function<void(DeformOptions&, py::handle)> set;
-  std::function<py::object(const DeformOptions&)> get;
-};
+// ---- options: generated from deform_option_table() (docs/CLI.md "Deformation options") ---------
 
 std::string type_name(py::handle obj) {
   return py::str(py::type::of(obj).attr("__name__"));
@@ -38,130 +33,72 @@ bool is_bool(py::handle v) {
   return name == "bool_" || name == "bool";
 }
 
-double number_of(py::handle v, const char* name) {
-  if (is_bool(v) || !(PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr()) || PyNumber_Check(v.ptr())) ||
-      py::isinstance<py::str>(v))
-    throw_invalid(fmt::format("option '{}' must be a number, got {}", name, type_name(v)));
-  return py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
-}
-
-long long integer_of(py::handle v, const char* name, long long min_value) {
-  PyObject* idx = is_bool(v) ? nullptr : PyNumber_Index(v.ptr());
-  if (idx == nullptr) {
-    PyErr_Clear();
-    throw_invalid(fmt::format("option '{}' must be an integer, got {}", name, type_name(v)));
-  }
-  const long long x = PyLong_AsLongLong(idx);
-  Py_DECREF(idx);
-  if (x < min_value)
-    throw_invalid(fmt::format("option '{}' must be at least {}, got {}", name, min_value, x));
-  if (x > std::numeric_limits<int>::max())
-    throw_invalid(fmt::format("option '{}' is too large ({})", name, x));
-  return x;
-}
-
-bool bool_of(py::handle v, const char* name) {
+bool bool_of(py::handle v, const std::string& name) {
   if (!is_bool(v))
     throw_invalid(fmt::format("option '{}' must be True or False, got {}", name, type_name(v)));
   return PyObject_IsTrue(v.ptr()) == 1;
 }
 
-std::string string_of(py::handle v, const char* name) {
-  if (!py::isinstance<py::str>(v))
-    throw_invalid(fmt::format("option '{}' must be a str, got {}", name, type_name(v)));
-  return v.cast<std::string>();
+/// The keyword's value in the row's type; `name` is the keyword as written (maybe an alias).
+OptionValue option_value(const DeformOptionRow& row, py::handle v, const std::string& name) {
+  switch (row.type) {
+    case OptionType::number:
+      if (is_bool(v) || !(PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr()) || PyNumber_Check(v.ptr())) ||
+          py::isinstance<py::str>(v))
+        throw_invalid(fmt::format("option '{}' must be a number, got {}", name, type_name(v)));
+      return py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
+    case OptionType::integer: {
+      PyObject* idx = is_bool(v) ? nullptr : PyNumber_Index(v.ptr());
+      if (idx == nullptr) {
+        PyErr_Clear();
+        throw_invalid(fmt::format("option '{}' must be an integer, got {}", name, type_name(v)));
+      }
+      const long long x = PyLong_AsLongLong(idx);
+      Py_DECREF(idx);
+      if (x == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        throw_invalid(fmt::format("option '{}' is too large", name));
+      }
+      const std::string wrong = integer_range_error(row, x);
+      if (!wrong.empty()) throw_invalid(fmt::format("option '{}' {}", name, wrong));
+      return static_cast<std::int64_t>(x);
+    }
+    case OptionType::boolean:
+      return bool_of(v, name);
+    case OptionType::choice:
+      if (!py::isinstance<py::str>(v))
+        throw_invalid(fmt::format("option '{}' must be a str, got {}", name, type_name(v)));
+      return v.cast<std::string>();
+  }
+  return {};
 }
 
-template <class E>
-py::object name_object(E e) {
-  return py::str(std::string(to_string(e)));
-}
-
-const std::vector<OptionSpec>& option_specs() {
-  static const std::vector<OptionSpec> specs{
-      {"method", "the energy: paper (E_SIIV + omega*E_EL) | siiv | arap | igarashi | affine | laplace",
-       [](DeformOptions& o, py::handle v) { o.method = parse_method(string_of(v, "method")); },
-       [](const DeformOptions& o) { return name_object(o.method); }},
-      {"omega", "weight of the elastic energy against SIIV (paper method), > 0",
-       [](DeformOptions& o, py::handle v) { o.omega = number_of(v, "omega"); },
-       [](const DeformOptions& o) { return py::object(py::float_(o.omega)); }},
-      {"iterations", "maximum number of iterations (>= 0)",
-       [](DeformOptions& o, py::handle v) {
-         o.max_iterations = static_cast<int>(integer_of(v, "iterations", 0));
-       },
-       [](const DeformOptions& o) { return py::object(py::int_(o.max_iterations)); }},
-      {"tolerance", "stop when the largest vertex move < tolerance x the rest bbox diagonal",
-       [](DeformOptions& o, py::handle v) { o.move_tolerance = number_of(v, "tolerance"); },
-       [](const DeformOptions& o) { return py::object(py::float_(o.move_tolerance)); }},
-      {"energy_tolerance", "stop when the relative energy decrease < this",
-       [](DeformOptions& o, py::handle v) { o.energy_tolerance = number_of(v, "energy_tolerance"); },
-       [](const DeformOptions& o) { return py::object(py::float_(o.energy_tolerance)); }},
-      {"constraints", "hard (handles met to round-off) | soft (penalties)",
-       [](DeformOptions& o, py::handle v) {
-         o.constraints = parse_constraint_mode(string_of(v, "constraints"));
-       },
-       [](const DeformOptions& o) { return name_object(o.constraints); }},
-      {"soft_weight", "penalty weight of soft constraints, x the mean diagonal of the system",
-       [](DeformOptions& o, py::handle v) { o.soft_weight = number_of(v, "soft_weight"); },
-       [](const DeformOptions& o) { return py::object(py::float_(o.soft_weight)); }},
-      {"reference", "rest shape: none | similarity | affine (fitted to the handles)",
-       [](DeformOptions& o, py::handle v) { o.reference = parse_reference(string_of(v, "reference")); },
-       [](const DeformOptions& o) { return name_object(o.reference); }},
-      {"formulation", "auto | direct | local-global",
-       [](DeformOptions& o, py::handle v) { o.formulation = parse_formulation(string_of(v, "formulation")); },
-       [](const DeformOptions& o) { return name_object(o.formulation); }},
-      {"weights", "elastic edge weights: cotangent | uniform",
-       [](DeformOptions& o, py::handle v) {
-         o.elastic_weights = parse_elastic_weights(string_of(v, "weights"));
-       },
-       [](const DeformOptions& o) { return name_object(o.elastic_weights); }},
-      {"elastic", "elastic term of the paper method: area (area-preserving fit) | rigid (rotations)",
-       [](DeformOptions& o, py::handle v) { o.elastic_model = parse_elastic_model(string_of(v, "elastic")); },
-       [](const DeformOptions& o) { return name_object(o.elastic_model); }},
-      {"initial", "initial guess: auto | siiv | harmonic | guided | rest | previous (the Deformer's last result)",
-       [](DeformOptions& o, py::handle v) { o.initial = parse_initial_guess(string_of(v, "initial")); },
-       [](const DeformOptions& o) { return name_object(o.initial); }},
-      {"quad_diagonals", "SIIV on quads also ties each corner to its diagonal vertex",
-       [](DeformOptions& o, py::handle v) { o.quad_diagonals = bool_of(v, "quad_diagonals"); },
-       [](const DeformOptions& o) { return py::object(py::bool_(o.quad_diagonals)); }},
-      {"anderson", "Anderson acceleration of the iterations (monotone safeguard)",
-       [](DeformOptions& o, py::handle v) { o.anderson = bool_of(v, "anderson"); },
-       [](const DeformOptions& o) { return py::object(py::bool_(o.anderson)); }},
-      {"anderson_depth", "Anderson history length, 1..50",
-       [](DeformOptions& o, py::handle v) {
-         o.anderson_depth = static_cast<int>(integer_of(v, "anderson_depth", 0));
-       },
-       [](const DeformOptions& o) { return py::object(py::int_(o.anderson_depth)); }},
-      {"local_global_min_vertices", "formulation='auto' switches to local/global from this many vertices",
-       [](DeformOptions& o, py::handle v) {
-         o.local_global_min_vertices = static_cast<Index>(integer_of(v, "local_global_min_vertices", 0));
-       },
-       [](const DeformOptions& o) { return py::object(py::int_(o.local_global_min_vertices)); }},
-  };
-  return specs;
-}
-
-std::string accepted_names(const std::vector<std::string>& extra) {
-  std::string s;
-  for (const OptionSpec& spec : option_specs()) s += (s.empty() ? "" : ", ") + std::string(spec.name);
-  for (const std::string& e : extra) s += ", " + e;
-  return s;
+py::object python_value(const OptionValue& v) {
+  return std::visit([](const auto& x) { return py::object(py::cast(x)); }, v);
 }
 
 /// Applies the keyword options on top of `o` (and checks them). Keys in `extra` are left alone.
 DeformOptions apply_options(DeformOptions o, const py::dict& kwargs, const char* function,
                             const std::vector<std::string>& extra = {}) {
+  std::vector<std::pair<const DeformOptionRow*, std::string>> seen;  // row, keyword as written
   for (const auto& [key, value] : kwargs) {
     const std::string name = py::str(key);
     if (std::find(extra.begin(), extra.end(), name) != extra.end()) continue;
-    const auto& specs = option_specs();
-    const auto it =
-        std::find_if(specs.begin(), specs.end(), [&](const OptionSpec& s) { return name == s.name; });
-    if (it == specs.end())
-      throw py::type_error(
-          fmt::format("{}() got an unexpected keyword argument '{}'; the accepted options are: {}", function,
-                      name, accepted_names(extra)));
-    it->set(o, value);
+    const DeformOptionRow* row = find_deform_option(name);
+    if (!row) {
+      const DeformOptionRow* meant = closest_deform_option(name);
+      std::string accepted = deform_option_names();
+      for (const std::string& e : extra) accepted += ", " + e;
+      throw py::type_error(fmt::format("{}() got an unexpected keyword argument '{}'{}; the accepted options are: {}",
+                                       function, name,
+                                       meant ? fmt::format(" (did you mean '{}'?)", meant->name) : "", accepted));
+    }
+    const auto twice = std::find_if(seen.begin(), seen.end(), [&](const auto& s) { return s.first == row; });
+    if (twice != seen.end())
+      throw py::type_error(fmt::format("{}() got '{}' and '{}', the same option ({}): give it once", function,
+                                       twice->second, name, row->name));
+    seen.emplace_back(row, name);
+    row->set(o, option_value(*row, value, name));
   }
   check_options(o);
   return o;
@@ -169,9 +106,10 @@ DeformOptions apply_options(DeformOptions o, const py::dict& kwargs, const char*
 
 py::dict options_dict(const DeformOptions& o, const std::vector<std::string>* only = nullptr) {
   py::dict d;
-  for (const OptionSpec& s : option_specs()) {
-    if (only && std::find(only->begin(), only->end(), s.name) == only->end()) continue;
-    d[s.name] = s.get(o);
+  for (const DeformOptionRow& row : deform_option_table()) {
+    const std::string name(row.name);
+    if (only && std::find(only->begin(), only->end(), name) == only->end()) continue;
+    d[name.c_str()] = python_value(row.get(o));
   }
   return d;
 }
@@ -179,9 +117,13 @@ py::dict options_dict(const DeformOptions& o, const std::vector<std::string>* on
 std::string options_doc() {
   const DeformOptions d;
   std::string s;
-  for (const OptionSpec& spec : option_specs()) {
-    const std::string value = py::repr(spec.get(d));
-    s += fmt::format("  {:<26} {}\n  {:<26}   default {}\n", spec.name, spec.help, "", value);
+  for (const DeformOptionRow& row : deform_option_table()) {
+    std::string help(row.help);
+    if (row.choices) help += ": " + fmt::format("{}", fmt::join(row.choices(), " | "));
+    const std::string value = py::repr(python_value(row.get(d)));
+    s += fmt::format("  {:<26} {}\n  {:<26}   default {}", row.name, help, "", value);
+    if (!row.aliases.empty()) s += fmt::format("; also accepted (deprecated): {}", fmt::join(row.aliases, ", "));
+    s += "\n";
   }
   return s;
 }
@@ -287,8 +229,8 @@ the CLI's `rigidsweep deform --report` JSON (docs/CLI.md): iterations, energy, e
 converged, stop_reason, inverted_count, inverted_elements, max_handle_error, area_ratio_min/max,
 options, times, mesh, ...
 
-Options (keyword arguments, the keys of a handle file's "options" object and the CLI's flags,
-with the same names for the choices):
+Options (keyword arguments: the keys of a handle file's "options" object; the CLI's flags are the
+same names in kebab-case, --max-iterations for max_iterations; the choices are named alike):
 )doc";
 
 constexpr const char* deform_doc_tail =
@@ -302,7 +244,7 @@ with the library's message. Ctrl-C interrupts the iterations (KeyboardInterrupt)
 released while the library works.
 
 Example:
-    X, report = rigidsweep.deform(V, F, [0, 40], [[0, 0], [3, 2]], method="arap", iterations=50)
+    X, report = rigidsweep.deform(V, F, [0, 40], [[0, 0], [3, 2]], method="arap", max_iterations=50)
 )doc";
 
 }  // namespace
@@ -418,7 +360,7 @@ differs from the handle count or a target is not finite.)doc");
       R"doc(set_options(**options)
 
 Changes options (the keywords of deform()) on top of the current ones. Iterations, tolerances and
-the initial guess keep the factorisation; method, omega, weights, constraints, formulation,
+the initial guess keep the factorisation; method, omega, elastic_weights, constraints, formulation,
 reference re-factorise on the next solve.)doc");
   cls.def_property_readonly(
       "options", [](const PyDeformer& self) { return options_dict(self.deformer->options()); },

@@ -1,5 +1,6 @@
 #pragma once
-// Private to src/config: DeformOptions <-> JSON, shared by handle files and reports.
+// Private to src/config: DeformOptions <-> JSON through deform_option_table(), shared by handle
+// files, sweep specs and reports.
 #include <rigidsweep/deform/options.hpp>
 #include <string>
 #include <vector>
@@ -8,13 +9,14 @@
 
 namespace rigidsweep::config_detail {
 
-/// Applies the keys of the options object at `pointer` to `options`; appends the keys set to
-/// `keys` if given. Checks the result with check_options().
+/// Applies the keys of the options object at `pointer` (names or aliases of the table) to
+/// `options`; appends the names of the options set to `keys` if given. Checks the result with
+/// check_options().
 /// \throw ParseError naming FILE:LINE and the key
 void apply_deform_options(const JsonReader& reader, const Json& object, const std::string& pointer,
                           DeformOptions& options, std::vector<std::string>* keys = nullptr);
 
-/// Every option under the keys apply_deform_options() accepts (the callback is left out).
+/// Every option under its name in the table (the callback is left out).
 nlohmann::ordered_json deform_options_to_json(const DeformOptions& options);
 
 }  // namespace rigidsweep::config_detail

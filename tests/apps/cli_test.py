@@ -199,7 +199,7 @@ def deform_formats_and_options(ctx):
             check(sum(len(c.data) for c in m.cells if c.type == "quad") == 400, f".{ext}: quads")
         r = json.load(open(ctx.path(f"r_{ext}.json")))
         check(r["method"] == "arap", f"the file's option was not applied: {r['method']}")
-        check(r["options"]["iterations"] == 5, f"--iterations did not override the file: {r['options']}")
+        check(r["options"]["max_iterations"] == 5, f"--iterations did not override the file: {r['options']}")
         check(r["iterations"] <= 5, f"{r['iterations']} iterations run")
 
 

@@ -102,7 +102,7 @@ class DeformMatchesCli(TempDirTest):
         V, F = grid_mesh(6, 2)
         d = rs.Deformer(V, F, method="arap", iterations=7)
         self.assertEqual(d.options["method"], "arap")
-        self.assertEqual(d.options["iterations"], 7)
+        self.assertEqual(d.options["max_iterations"], 7)
         self.assertEqual(set(d.options), set(defaults))
         doc = rs.deform.__doc__
         for name, value in defaults.items():

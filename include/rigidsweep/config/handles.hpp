@@ -35,7 +35,8 @@ struct HandleFile {
   std::vector<HandleEntryInfo> entries;
   /// The `base` options given to parse_handle_file() with the file's "options" applied.
   DeformOptions options;
-  /// Keys of the "options" object that were set (in the order written).
+  /// The options the "options" object set, by their names in deform_option_table() (an alias
+  /// written in the file is given as the option's name).
   std::vector<std::string> option_keys;
 };
 
@@ -61,10 +62,10 @@ std::vector<Handle> parse_handles(std::string_view json_text, const std::string&
 HandleFile read_handle_file(const std::filesystem::path& path, const PolyMesh2& mesh,
                             const DeformOptions& base = {}, const HandleParseOptions& parse_options = {});
 
-/// Applies a JSON object of deformation options (the keys of docs/CLI.md: method, omega,
-/// iterations, tolerance, energy_tolerance, constraints, soft_weight, reference, formulation,
-/// weights, elastic, initial, quad_diagonals, anderson, anderson_depth, local_global_min_vertices) to `base`.
-/// \throw ParseError naming the key for an unknown key, a wrong type or an invalid value
+/// Applies a JSON object of deformation options (the names and aliases of deform_option_table(),
+/// docs/CLI.md "Deformation options") to `base`.
+/// \throw ParseError naming the key for an unknown key (and the option probably meant), an option
+///   given twice (by its name and an alias), a wrong type or an invalid value
 DeformOptions deform_options_from_json(std::string_view json_text, const std::string& file_name,
                                        const DeformOptions& base = {});
 
