@@ -20,6 +20,7 @@
 
 #include "cli_common.hpp"
 #include "subcommands.hpp"
+#include "util/id_list.hpp"
 
 namespace rigidsweep::cli {
 namespace {
@@ -89,12 +90,7 @@ struct DeformArgs {
   bool binary = false;
 };
 
-std::string id_list(const std::vector<Index>& ids, std::size_t max_shown = 20) {
-  std::string s;
-  for (std::size_t i = 0; i < ids.size() && i < max_shown; ++i) s += (i ? ", " : "") + std::to_string(ids[i]);
-  if (ids.size() > max_shown) s += fmt::format(", ... ({} more)", ids.size() - max_shown);
-  return s;
-}
+using util::id_list;
 
 std::string method_text(const DeformOptions& o) {
   std::string s(to_string(o.method));

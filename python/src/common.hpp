@@ -107,6 +107,9 @@ private:
 /// A str or os.PathLike as a path. \throw InvalidInputError naming `what` otherwise
 std::filesystem::path to_path(py::handle obj, const char* what = "path");
 
+/// The name of an object's type, for messages ("float", "ndarray").
+std::string type_name(py::handle obj);
+
 /// Scalar keyword arguments. \throw InvalidInputError naming `what` for another type
 std::string str_arg(py::handle obj, const char* what);
 long long int_arg(py::handle obj, const char* what);

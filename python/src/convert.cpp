@@ -30,10 +30,6 @@ std::string shape_text(const py::array& a) {
   return s + (a.ndim() == 1 ? ",)" : ")");
 }
 
-std::string type_name(py::handle obj) {
-  return py::str(py::type::of(obj).attr("__name__"));
-}
-
 // A float64 array of shape (n, cols) (or (n,) when cols == 0) from any array-like of numbers.
 DoubleArray double_array(py::handle obj, const char* what, py::ssize_t cols) {
   if (obj.is_none() || py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
@@ -313,6 +309,10 @@ std::filesystem::path to_path(py::handle obj, const char* what) {
     throw_invalid(fmt::format("{} must be a str or os.PathLike, got {}", what, type_name(obj)));
   const py::object s = py::module_::import("os").attr("fsdecode")(obj);
   return std::filesystem::path(s.cast<std::string>());
+}
+
+std::string type_name(py::handle obj) {
+  return py::str(py::type::of(obj).attr("__name__"));
 }
 
 std::string str_arg(py::handle obj, const char* what) {

@@ -15,16 +15,13 @@
 #include <rigidsweep/mesh/topology.hpp>
 
 #include "common.hpp"
+#include "util/id_list.hpp"
 #include "util/stopwatch.hpp"
 
 namespace rigidsweep::python {
 namespace {
 
 // ---- options: generated from deform_option_table() (docs/CLI.md "Deformation options") ---------
-
-std::string type_name(py::handle obj) {
-  return py::str(py::type::of(obj).attr("__name__"));
-}
 
 // numpy.bool_ is not a Python bool ("bool_" in numpy 1, "bool" in numpy 2).
 bool is_bool(py::handle v) {
@@ -33,44 +30,24 @@ bool is_bool(py::handle v) {
   return name == "bool_" || name == "bool";
 }
 
-bool bool_of(py::handle v, const std::string& name) {
-  if (!is_bool(v))
-    throw_invalid(fmt::format("option '{}' must be True or False, got {}", name, type_name(v)));
+bool bool_of(py::handle v, const std::string& what) {
+  if (!is_bool(v)) throw_invalid(fmt::format("{} must be True or False, got {}", what, type_name(v)));
   return PyObject_IsTrue(v.ptr()) == 1;
 }
 
 /// The keyword's value in the row's type; `name` is the keyword as written (maybe an alias).
 OptionValue option_value(const DeformOptionRow& row, py::handle v, const std::string& name) {
-  switch (row.type) {
-    case OptionType::number:
-      if (is_bool(v) || !(PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr()) || PyNumber_Check(v.ptr())) ||
-          py::isinstance<py::str>(v))
-        throw_invalid(fmt::format("option '{}' must be a number, got {}", name, type_name(v)));
-      return py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
-    case OptionType::integer: {
-      PyObject* idx = is_bool(v) ? nullptr : PyNumber_Index(v.ptr());
-      if (idx == nullptr) {
-        PyErr_Clear();
-        throw_invalid(fmt::format("option '{}' must be an integer, got {}", name, type_name(v)));
-      }
-      const long long x = PyLong_AsLongLong(idx);
-      Py_DECREF(idx);
-      if (x == -1 && PyErr_Occurred()) {
-        PyErr_Clear();
-        throw_invalid(fmt::format("option '{}' is too large", name));
-      }
-      const std::string wrong = integer_range_error(row, x);
-      if (!wrong.empty()) throw_invalid(fmt::format("option '{}' {}", name, wrong));
-      return static_cast<std::int64_t>(x);
-    }
-    case OptionType::boolean:
-      return bool_of(v, name);
-    case OptionType::choice:
-      if (!py::isinstance<py::str>(v))
-        throw_invalid(fmt::format("option '{}' must be a str, got {}", name, type_name(v)));
-      return v.cast<std::string>();
-  }
-  return {};
+  const std::string what = fmt::format("option '{}'", name);
+  if (row.type == OptionType::boolean) return bool_of(v, what);
+  if (row.type == OptionType::choice) return str_arg(v, what.c_str());
+  // A numpy bool is a number to Python, not to an option.
+  const char* kind = row.type == OptionType::number ? "a number" : "an integer";
+  if (is_bool(v)) throw_invalid(fmt::format("{} must be {}, got {}", what, kind, type_name(v)));
+  if (row.type == OptionType::number) return float_arg(v, what.c_str());
+  const long long x = int_arg(v, what.c_str());
+  const std::string wrong = integer_range_error(row, x);
+  if (!wrong.empty()) throw_invalid(fmt::format("{} {}", what, wrong));
+  return static_cast<std::int64_t>(x);
 }
 
 py::object python_value(const OptionValue& v) {
@@ -144,12 +121,7 @@ DeformReportContext mesh_context(const PolyMesh2& mesh, const ValidationReport& 
   return c;
 }
 
-std::string id_list(const std::vector<Index>& ids, std::size_t max_shown = 20) {
-  std::string s;
-  for (std::size_t i = 0; i < ids.size() && i < max_shown; ++i) s += (i ? ", " : "") + std::to_string(ids[i]);
-  if (ids.size() > max_shown) s += fmt::format(", ... ({} more)", ids.size() - max_shown);
-  return s;
-}
+using util::id_list;
 
 /// The CLI's checks of a result (apps/deform.cpp), then (positions, report dict).
 py::tuple finish(DeformResult&& r, const DeformOptions& options, DeformReportContext context, Index n_faces,
@@ -259,7 +231,7 @@ void bind_deform(py::module_& m) {
         PolyMesh2 mesh = to_poly_mesh(V, F);
         DeformOptions options = apply_options(DeformOptions{}, kwargs, "deform", {"fail_on_inverted"});
         const bool fail_on_inverted =
-            kwargs.contains("fail_on_inverted") && bool_of(kwargs["fail_on_inverted"], "fail_on_inverted");
+            kwargs.contains("fail_on_inverted") && bool_of(kwargs["fail_on_inverted"], "option 'fail_on_inverted'");
         const std::vector<Index> vertices = to_index_vector(handles, "handles");
         const std::vector<Vec2> t = targets_of(targets, vertices.size());
         std::vector<Handle> hs(vertices.size());

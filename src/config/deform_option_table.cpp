@@ -68,23 +68,27 @@ std::vector<std::string_view> choice_names() {
 using Aliases = std::vector<std::string_view>;
 
 template <auto M>
-DeformOptionRow number_row(std::string_view name, Aliases aliases, std::string_view member, std::string_view help) {
-  return {name, std::move(aliases), member, OptionType::number, help, 0, &get_number<M>, &set_number<M>, nullptr};
+DeformOptionRow number_row(std::string_view name, Aliases aliases, std::string_view member,
+                           std::string_view help) {
+  return {name,           std::move(aliases), member, OptionType::number, help, 0,
+          &get_number<M>, &set_number<M>,     nullptr};
 }
 template <auto M>
-DeformOptionRow integer_row(std::string_view name, Aliases aliases, std::string_view member, std::string_view help,
-                            std::int64_t min_value) {
-  return {name,         std::move(aliases), member, OptionType::integer, help, min_value, &get_integer<M>,
-          &set_integer<M>, nullptr};
+DeformOptionRow integer_row(std::string_view name, Aliases aliases, std::string_view member,
+                            std::string_view help, std::int64_t min_value) {
+  return {name,   std::move(aliases), member,          OptionType::integer,
+          help,   min_value,          &get_integer<M>, &set_integer<M>,
+          nullptr};
 }
 template <auto M>
 DeformOptionRow bool_row(std::string_view name, std::string_view member, std::string_view help) {
   return {name, {}, member, OptionType::boolean, help, 0, &get_bool<M>, &set_bool<M>, nullptr};
 }
 template <auto M, auto Parse>
-DeformOptionRow choice_row(std::string_view name, Aliases aliases, std::string_view member, std::string_view help) {
-  return {name,           std::move(aliases), member, OptionType::choice, help, 0, &get_choice<M>,
-          &set_choice<M, Parse>, &choice_names<M>};
+DeformOptionRow choice_row(std::string_view name, Aliases aliases, std::string_view member,
+                           std::string_view help) {
+  return {name,           std::move(aliases),    member,          OptionType::choice, help, 0,
+          &get_choice<M>, &set_choice<M, Parse>, &choice_names<M>};
 }
 
 using O = DeformOptions;
@@ -95,7 +99,8 @@ const std::vector<DeformOptionRow>& rows() {
   static const std::vector<DeformOptionRow> table{
       choice_row<&O::method, parse_method>("method", {}, "method",
                                            "The energy (paper: E_SIIV + omega x E_EL)"),
-      number_row<&O::omega>("omega", {}, "omega", "Weight of the elastic energy against SIIV (paper method), > 0"),
+      number_row<&O::omega>("omega", {}, "omega",
+                            "Weight of the elastic energy against SIIV (paper method), > 0"),
       integer_row<&O::max_iterations>("max_iterations", {"iterations"}, "max_iterations",
                                       "Maximum number of iterations", 0),
       number_row<&O::move_tolerance>("move_tolerance", {"tolerance"}, "move_tolerance",
@@ -110,22 +115,23 @@ const std::vector<DeformOptionRow>& rows() {
                                                  "Rest shape of both energies (fitted to the handles)"),
       choice_row<&O::formulation, parse_formulation>("formulation", {}, "formulation",
                                                      "How the quadric is solved"),
-      choice_row<&O::elastic_weights, parse_elastic_weights>("elastic_weights", {"weights"}, "elastic_weights",
-                                                             "Elastic edge weights"),
+      choice_row<&O::elastic_weights, parse_elastic_weights>("elastic_weights", {"weights"},
+                                                             "elastic_weights", "Elastic edge weights"),
       choice_row<&O::elastic_model, parse_elastic_model>(
           "elastic_model", {"elastic"}, "elastic_model",
           "Elastic term of the paper method: area-preserving fit or rotations"),
       choice_row<&O::initial, parse_initial_guess>(
-          "initial", {}, "initial", "Initial guess (auto: arap guided, else siiv; previous: the last result)"),
+          "initial", {}, "initial",
+          "Initial guess (auto: arap guided, else siiv; previous: the last result)"),
       bool_row<&O::quad_diagonals>("quad_diagonals", "quad_diagonals",
                                    "SIIV on quads also ties each corner to its diagonal vertex"),
       bool_row<&O::anderson>("anderson", "anderson",
                              "Anderson acceleration of the iterations (monotone safeguard)"),
-      integer_row<&O::anderson_depth>("anderson_depth", {}, "anderson_depth", "Anderson history length, 1..50",
-                                      0),
-      integer_row<&O::local_global_min_vertices>("local_global_min_vertices", {}, "local_global_min_vertices",
-                                                 "Formulation auto switches to local/global from this many vertices",
-                                                 0),
+      integer_row<&O::anderson_depth>("anderson_depth", {}, "anderson_depth",
+                                      "Anderson history length, 1..50", 0),
+      integer_row<&O::local_global_min_vertices>(
+          "local_global_min_vertices", {}, "local_global_min_vertices",
+          "Formulation auto switches to local/global from this many vertices", 0),
   };
   return table;
 }
@@ -144,7 +150,8 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
   for (std::size_t i = 1; i <= n; ++i) {
     for (std::size_t j = 1; j <= m; ++j) {
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      d[i][j] =
+          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
       if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
         d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
@@ -154,7 +161,9 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 
 }  // namespace
 
-std::span<const DeformOptionRow> deform_option_table() { return rows(); }
+std::span<const DeformOptionRow> deform_option_table() {
+  return rows();
+}
 
 const DeformOptionRow* find_deform_option(std::string_view key) {
   for (const DeformOptionRow& row : rows()) {

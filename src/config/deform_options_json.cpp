@@ -30,12 +30,13 @@ OptionValue read_value(const JsonReader& reader, const Json& value, const std::s
   return {};
 }
 
-[[noreturn]] void fail_unknown_key(const JsonReader& reader, const std::string& pointer, const std::string& key) {
+[[noreturn]] void fail_unknown_key(const JsonReader& reader, const std::string& pointer,
+                                   const std::string& key) {
   const DeformOptionRow* meant = closest_deform_option(key);
-  throw ParseError(reader.doc().file, reader.doc().line_of(child_pointer(pointer, key)),
-                   fmt::format("{}: unknown key \"{}\"{} (known keys: {})", pointer_label(pointer), key,
-                               meant ? fmt::format(", did you mean \"{}\"?", meant->name) : "",
-                               deform_option_names()));
+  throw ParseError(
+      reader.doc().file, reader.doc().line_of(child_pointer(pointer, key)),
+      fmt::format("{}: unknown key \"{}\"{} (known keys: {})", pointer_label(pointer), key,
+                  meant ? fmt::format(", did you mean \"{}\"?", meant->name) : "", deform_option_names()));
 }
 
 }  // namespace
@@ -50,8 +51,8 @@ void apply_deform_options(const JsonReader& reader, const Json& object, const st
     const std::string p = child_pointer(pointer, key);
     const auto twice = std::find_if(seen.begin(), seen.end(), [&](const auto& s) { return s.first == row; });
     if (twice != seen.end())
-      reader.fail(p, fmt::format("\"{}\" and \"{}\" are the same option ({}): give it once", twice->second, key,
-                                 row->name));
+      reader.fail(p, fmt::format("\"{}\" and \"{}\" are the same option ({}): give it once", twice->second,
+                                 key, row->name));
     seen.emplace_back(row, key);
     const OptionValue v = read_value(reader, value, p, *row);
     try {

@@ -85,7 +85,8 @@ TEST(DeformOptionTable, EveryAliasSetsTheMemberOfItsName) {
     EXPECT_EQ(row.get(by_name), v) << row.name;  // get and set address one member
     EXPECT_NE(deform_options_json(by_name), deform_options_json(DeformOptions{})) << row.name;
     const std::string by_name_json = json{{std::string(row.name), as_json(v)}}.dump();
-    EXPECT_EQ(deform_options_json(deform_options_from_json(by_name_json, "o.json")), deform_options_json(by_name))
+    EXPECT_EQ(deform_options_json(deform_options_from_json(by_name_json, "o.json")),
+              deform_options_json(by_name))
         << row.name;
     for (std::string_view alias : row.aliases) {
       const std::string text = json{{std::string(alias), as_json(v)}}.dump();
@@ -115,13 +116,15 @@ TEST(DeformOptionTable, TheReportAndTheReaderDefaultsComeFromTheStruct) {
   for (const DeformOptionRow& row : deform_option_table())
     EXPECT_EQ(report.at(std::string(row.name)), as_json(row.get(DeformOptions{}))) << row.name;
   // ... an empty object leaves every option at the base's value ...
-  EXPECT_EQ(deform_options_json(deform_options_from_json("{}", "o.json")), deform_options_json(DeformOptions{}));
+  EXPECT_EQ(deform_options_json(deform_options_from_json("{}", "o.json")),
+            deform_options_json(DeformOptions{}));
   const DeformOptions sweep = default_sweep_deform_options();
   EXPECT_EQ(deform_options_json(deform_options_from_json("{}", "o.json", sweep)), deform_options_json(sweep));
   // ... and reading the report's object back gives the same options.
   DeformOptions o;
   for (const DeformOptionRow& row : deform_option_table()) row.set(o, other_value(row));
-  EXPECT_EQ(deform_options_json(deform_options_from_json(deform_options_json(o), "o.json")), deform_options_json(o));
+  EXPECT_EQ(deform_options_json(deform_options_from_json(deform_options_json(o), "o.json")),
+            deform_options_json(o));
 }
 
 TEST(DeformOptionTable, TheSweepSpecReadsDeformOptionsOnTheSweepDefaults) {
@@ -139,21 +142,25 @@ TEST(DeformOptionTable, TheSweepSpecReadsDeformOptionsOnTheSweepDefaults) {
 
 TEST(DeformOptionTable, UnknownKeysAreRefusedNamingTheKeyAndTheOptionMeant) {
   std::string w = parse_error(R"({"max_iteratons": 3})");
-  EXPECT_TRUE(contains(w, "o.json:1") && contains(w, "\"max_iteratons\"") && contains(w, "did you mean \"max_iterations\""))
+  EXPECT_TRUE(contains(w, "o.json:1") && contains(w, "\"max_iteratons\"") &&
+              contains(w, "did you mean \"max_iterations\""))
       << w;
   w = parse_error(R"({"omgea": 3})");
   EXPECT_TRUE(contains(w, "did you mean \"omega\"")) << w;
   w = parse_error(R"({"weigths": "uniform"})");  // close to an alias: the option's name is suggested
   EXPECT_TRUE(contains(w, "did you mean \"elastic_weights\"")) << w;
   w = parse_error(R"({"zz": 3})");
-  EXPECT_TRUE(contains(w, "\"zz\"") && !contains(w, "did you mean") && contains(w, "local_global_min_vertices"))
+  EXPECT_TRUE(contains(w, "\"zz\"") && !contains(w, "did you mean") &&
+              contains(w, "local_global_min_vertices"))
       << w;
   EXPECT_EQ(closest_deform_option("x"), nullptr);
 }
 
 TEST(DeformOptionTable, AnOptionGivenByNameAndAliasIsRefused) {
   const std::string w = parse_error("{\"iterations\": 3,\n \"max_iterations\": 4}");
-  EXPECT_TRUE(contains(w, "\"iterations\"") && contains(w, "\"max_iterations\"") && contains(w, "give it once")) << w;
+  EXPECT_TRUE(contains(w, "\"iterations\"") && contains(w, "\"max_iterations\"") &&
+              contains(w, "give it once"))
+      << w;
 }
 
 TEST(DeformOptionTable, BadValuesNameTheKeyAsWritten) {

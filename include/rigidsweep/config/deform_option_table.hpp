@@ -18,7 +18,7 @@ enum class OptionType {
   number,   ///< a finite double
   integer,  ///< an integer; the readers accept [DeformOptionRow::min_integer, INT_MAX]
   boolean,
-  choice,   ///< an enumerator, by its to_string() name
+  choice,  ///< an enumerator, by its to_string() name
 };
 
 /// One option's value as the front ends carry it: a choice by name. The alternative matches the
