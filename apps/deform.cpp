@@ -57,7 +57,8 @@ public:
           flag = sub.add_option(names, std::get<std::string>(v), help)->type_name("NAME");
           break;
         case OptionType::boolean:
-          flag = sub.add_flag(names + ",!" + option_flag(fmt::format("no_{}", row.name)), std::get<bool>(v), help);
+          flag = sub.add_flag(names + ",!" + option_flag(fmt::format("no_{}", row.name)), std::get<bool>(v),
+                              help);
           break;
       }
       flags_.push_back(flag->group(group));

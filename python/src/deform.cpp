@@ -66,9 +66,9 @@ DeformOptions apply_options(DeformOptions o, const py::dict& kwargs, const char*
       const DeformOptionRow* meant = closest_deform_option(name);
       std::string accepted = deform_option_names();
       for (const std::string& e : extra) accepted += ", " + e;
-      throw py::type_error(fmt::format("{}() got an unexpected keyword argument '{}'{}; the accepted options are: {}",
-                                       function, name,
-                                       meant ? fmt::format(" (did you mean '{}'?)", meant->name) : "", accepted));
+      throw py::type_error(fmt::format(
+          "{}() got an unexpected keyword argument '{}'{}; the accepted options are: {}", function, name,
+          meant ? fmt::format(" (did you mean '{}'?)", meant->name) : "", accepted));
     }
     const auto twice = std::find_if(seen.begin(), seen.end(), [&](const auto& s) { return s.first == row; });
     if (twice != seen.end())
@@ -99,7 +99,8 @@ std::string options_doc() {
     if (row.choices) help += ": " + fmt::format("{}", fmt::join(row.choices(), " | "));
     const std::string value = py::repr(python_value(row.get(d)));
     s += fmt::format("  {:<26} {}\n  {:<26}   default {}", row.name, help, "", value);
-    if (!row.aliases.empty()) s += fmt::format("; also accepted (deprecated): {}", fmt::join(row.aliases, ", "));
+    if (!row.aliases.empty())
+      s += fmt::format("; also accepted (deprecated): {}", fmt::join(row.aliases, ", "));
     s += "\n";
   }
   return s;
@@ -230,8 +231,8 @@ void bind_deform(py::module_& m) {
         const auto start = std::chrono::steady_clock::now();
         PolyMesh2 mesh = to_poly_mesh(V, F);
         DeformOptions options = apply_options(DeformOptions{}, kwargs, "deform", {"fail_on_inverted"});
-        const bool fail_on_inverted =
-            kwargs.contains("fail_on_inverted") && bool_of(kwargs["fail_on_inverted"], "option 'fail_on_inverted'");
+        const bool fail_on_inverted = kwargs.contains("fail_on_inverted") &&
+                                      bool_of(kwargs["fail_on_inverted"], "option 'fail_on_inverted'");
         const std::vector<Index> vertices = to_index_vector(handles, "handles");
         const std::vector<Vec2> t = targets_of(targets, vertices.size());
         std::vector<Handle> hs(vertices.size());
