@@ -65,6 +65,8 @@ void apply_deform_options(const JsonReader& reader, const Json& object, const st
   try {
     check_options(o);
   } catch (const InvalidInputError& e) {
+    // A standalone options object is the whole document: name just the file, not "the file".
+    if (pointer.empty()) throw ParseError(reader.doc().file, 0, e.what());
     reader.fail(pointer, e.what());
   }
 }

@@ -38,13 +38,18 @@ def flags(options):
 
 
 def help_defaults(text):
-    """{flag: the '(default X)' text} of `rigidsweep deform --help`, each flag with its aliases."""
-    found = {}
+    """{flag: the '(default X)' text} of `rigidsweep deform --help`, each flag with its aliases (CLI11
+    puts a long list of names on a line of its own, the description on the next)."""
+    found, names = {}, None
     for line in text.splitlines():
-        m = re.match(r"\s+(--[a-z-]+(?:,\s*--[a-z-]+)*)(?:\{false\})?\s.*\(default ([^)]+)\)\s*$", line)
+        m = re.match(r"\s+(--[a-z-]+(?:,--[a-z-]+)*)(?:\{false\})?(?: [A-Z]+)?(?:\s+(.*))?$", line)
         if m:
-            for flag in re.split(r",\s*", m.group(1)):
-                found[flag] = m.group(2)
+            names, line = m.group(1).split(","), m.group(2) or ""
+        d = re.search(r"\(default ([^)]+)\)\s*$", line)
+        if names and d:
+            for flag in names:
+                found[flag] = d.group(1)
+            names = None
     return found
 
 
