@@ -1,11 +1,12 @@
 #include <fmt/format.h>
-#include <rigidsweep/error.hpp>
-#include <rigidsweep/mesh/topology.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/mesh/topology.hpp>
+
 #include "util/disjoint_sets.hpp"
 #include "util/index.hpp"
 
@@ -23,7 +24,7 @@ struct HalfedgeIndex {
   std::vector<Index> start;  // n + 1 offsets
   std::vector<Index> to;     // target vertex
   std::vector<Index> face;
-  std::vector<int> corner;   // corner of the start vertex in its face
+  std::vector<int> corner;  // corner of the start vertex in its face
 
   explicit HalfedgeIndex(const PolyMesh2& m) {
     const Index n = m.n_vertices();
@@ -62,49 +63,76 @@ void flip_face(Face& f) {
     std::swap(f.v[1], f.v[3]);
 }
 
-
-}  // namespace
-
-ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
-  ValidationReport rep;
+/// Phase 1: a non-empty mesh with finite coordinates whose squared lengths and areas (diag^2 and
+/// beyond) neither overflow nor underflow.
+void check_points(const PolyMesh2& mesh) {
   const Index n = mesh.n_vertices();
-  const Index m = mesh.n_faces();
-  if (n == 0 || m == 0) throw InvalidMeshError("the mesh is empty (it needs at least one triangle or quad)");
+  if (n == 0 || mesh.n_faces() == 0)
+    throw InvalidMeshError("the mesh is empty (it needs at least one triangle or quad)");
   for (Index i = 0; i < n; ++i) {
     const Vec2& p = mesh.points[sz(i)];
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()))
-      throw InvalidMeshError(fmt::format("vertex {} has a non-finite coordinate ({}, {})", i, p.x(), p.y()), -1, i);
+      throw InvalidMeshError(fmt::format("vertex {} has a non-finite coordinate ({}, {})", i, p.x(), p.y()),
+                             -1, i);
   }
-  {
-    // Squared lengths and areas (diag^2 and beyond) must neither overflow nor underflow.
-    const double d = bbox_diagonal(mesh.points);
-    if (!(d <= kMaxExtent) || (d > 0.0 && d < kMinExtent)) {
-      Index far = 0;
-      for (Index i = 1; i < n; ++i)
-        if (mesh.points[sz(i)].cwiseAbs().maxCoeff() > mesh.points[sz(far)].cwiseAbs().maxCoeff()) far = i;
-      throw InvalidMeshError(
-          fmt::format("the mesh is too {}: its bounding-box diagonal is {:.3g} (vertex {} at ({:.6g}, {:.6g})), outside "
-                      "[{:g}, {:g}] where squared lengths would {} a double; scale the coordinates",
-                      d > 1.0 ? "large" : "small", d, far, mesh.points[sz(far)].x(), mesh.points[sz(far)].y(),
-                      kMinExtent, kMaxExtent, d > 1.0 ? "overflow" : "underflow"),
-          -1, far);
-    }
+  const double d = bbox_diagonal(mesh.points);
+  if (!(d <= kMaxExtent) || (d > 0.0 && d < kMinExtent)) {
+    Index far = 0;
+    for (Index i = 1; i < n; ++i)
+      if (mesh.points[sz(i)].cwiseAbs().maxCoeff() > mesh.points[sz(far)].cwiseAbs().maxCoeff()) far = i;
+    throw InvalidMeshError(
+        fmt::format("the mesh is too {}: its bounding-box diagonal is {:.3g} (vertex {} at ({:.6g}, "
+                    "{:.6g})), outside "
+                    "[{:g}, {:g}] where squared lengths would {} a double; scale the coordinates",
+                    d > 1.0 ? "large" : "small", d, far, mesh.points[sz(far)].x(), mesh.points[sz(far)].y(),
+                    kMinExtent, kMaxExtent, d > 1.0 ? "overflow" : "underflow"),
+        -1, far);
   }
-  for (Index fi = 0; fi < m; ++fi) {
+}
+
+/// Phase 2: every face refers to existing vertices, each once.
+void check_face_indices(const PolyMesh2& mesh) {
+  const Index n = mesh.n_vertices();
+  for (Index fi = 0; fi < mesh.n_faces(); ++fi) {
     const Face& f = mesh.faces[sz(fi)];
     for (int k = 0; k < f.size(); ++k) {
       if (f[k] < 0 || f[k] >= n)
         throw InvalidMeshError(
-            fmt::format("element {} refers to vertex {}, which is out of range (the mesh has {} vertices)", fi, f[k], n), fi,
-            f[k]);
+            fmt::format("element {} refers to vertex {}, which is out of range (the mesh has {} vertices)",
+                        fi, f[k], n),
+            fi, f[k]);
       for (int j = 0; j < k; ++j)
         if (f[j] == f[k])
           throw InvalidMeshError(fmt::format("element {} uses vertex {} twice", fi, f[k]), fi, f[k]);
     }
   }
+}
 
-  // Undirected edges by their lower vertex: detects non-manifold edges and gives the face
-  // adjacency, whatever the faces' orientations.
+/// Neighbours across each of a face's (at most 4) edges and whether they run the same way: fixed
+/// slots rather than a small vector per face, which would cost an allocation each.
+struct FaceAdjacency {
+  static constexpr int kSlots = 4;
+  std::vector<Index> face;
+  std::vector<signed char> same;
+  std::vector<signed char> count;
+  std::vector<Index> boundary_count;  // boundary edges at each vertex
+
+  FaceAdjacency(Index n_faces, Index n_vertices)
+      : face(sz(n_faces) * kSlots, -1),
+        same(sz(n_faces) * kSlots, 0),
+        count(sz(n_faces), 0),
+        boundary_count(sz(n_vertices), 0) {}
+  void link(Index f, Index g, bool s) {
+    const auto k = sz(f) * kSlots + static_cast<std::size_t>(count[sz(f)]++);
+    face[k] = g;
+    same[k] = s ? 1 : 0;
+  }
+};
+
+/// Phase 3: undirected edges by their lower vertex, which detects non-manifold edges and gives
+/// the face adjacency whatever the faces' orientations.
+FaceAdjacency face_adjacency(const PolyMesh2& mesh) {
+  const Index n = mesh.n_vertices(), m = mesh.n_faces();
   struct EdgeUse {
     Index hi, face;
     bool forward;  // traversed lo -> hi in its face
@@ -124,18 +152,7 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
       }
     }
   }
-  // Neighbours across each of a face's (at most 4) edges and whether they run the same way: fixed
-  // slots, since 200k small vectors cost 0.1 s of allocations at 100k vertices.
-  constexpr int kSlots = 4;
-  std::vector<Index> adj_face(sz(m) * kSlots, -1);
-  std::vector<signed char> adj_same(sz(m) * kSlots, 0);
-  std::vector<signed char> adj_count(sz(m), 0);
-  auto link = [&](Index f, Index g, bool same) {
-    const auto k = sz(f) * kSlots + static_cast<std::size_t>(adj_count[sz(f)]++);
-    adj_face[k] = g;
-    adj_same[k] = same ? 1 : 0;
-  };
-  std::vector<Index> boundary_count(sz(n), 0);
+  FaceAdjacency adj(m, n);
   for (Index lo = 0; lo < n; ++lo) {
     auto first = uses.begin() + start[sz(lo)], last = uses.begin() + start[sz(lo) + 1];
     std::sort(first, last, [](const EdgeUse& a, const EdgeUse& b) { return a.hi < b.hi; });
@@ -144,89 +161,115 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
       while (jt != last && jt->hi == it->hi) ++jt;
       const auto count = jt - it;
       if (count > 2)
-        throw InvalidMeshError(fmt::format("edge ({}, {}) is shared by {} elements ({}, {}, {}...): the mesh is not "
-                                           "manifold (an edge may border at most two elements)",
-                                           lo, it->hi, count, it[0].face, it[1].face, it[2].face),
-                               it[2].face, lo);
+        throw InvalidMeshError(
+            fmt::format("edge ({}, {}) is shared by {} elements ({}, {}, {}...): the mesh is not "
+                        "manifold (an edge may border at most two elements)",
+                        lo, it->hi, count, it[0].face, it[1].face, it[2].face),
+            it[2].face, lo);
       if (count == 2) {
         if (it[0].face == it[1].face)
-          throw InvalidMeshError(fmt::format("element {} uses edge ({}, {}) twice", it[0].face, lo, it->hi), it[0].face,
-                                 lo);
+          throw InvalidMeshError(fmt::format("element {} uses edge ({}, {}) twice", it[0].face, lo, it->hi),
+                                 it[0].face, lo);
         const bool same = it[0].forward == it[1].forward;
-        link(it[0].face, it[1].face, same);  // once per shared edge: at most 4 per face
-        link(it[1].face, it[0].face, same);
+        adj.link(it[0].face, it[1].face, same);  // once per shared edge: at most 4 per face
+        adj.link(it[1].face, it[0].face, same);
       } else {
-        ++boundary_count[sz(lo)];
-        ++boundary_count[sz(it->hi)];
+        ++adj.boundary_count[sz(lo)];
+        ++adj.boundary_count[sz(it->hi)];
       }
       it = jt;
     }
   }
+  return adj;
+}
 
-  // Consistent orientation by breadth-first search; a conflict means a non-orientable mesh.
-  std::vector<signed char> flip(sz(m), -1);
-  std::vector<Index> comp(sz(m), -1), queue;
-  queue.reserve(sz(m));
+/// Per face: whether to flip it for an orientation consistent with its neighbours, and its
+/// edge-connected component.
+struct Orientation {
+  std::vector<signed char> flip;
+  std::vector<Index> comp;
   Index n_comp = 0;
+};
+
+/// Phase 4: consistent orientation by breadth-first search; a conflict means a non-orientable mesh.
+Orientation orient_consistently(Index m, const FaceAdjacency& adj) {
+  Orientation o;
+  o.flip.assign(sz(m), -1);
+  o.comp.assign(sz(m), -1);
+  std::vector<Index> queue;
+  queue.reserve(sz(m));
   for (Index seed = 0; seed < m; ++seed) {
-    if (flip[sz(seed)] >= 0) continue;
-    flip[sz(seed)] = 0;
-    comp[sz(seed)] = n_comp;
+    if (o.flip[sz(seed)] >= 0) continue;
+    o.flip[sz(seed)] = 0;
+    o.comp[sz(seed)] = o.n_comp;
     queue.clear();
     queue.push_back(seed);
     for (std::size_t q = 0; q < queue.size(); ++q) {
       const Index f = queue[q];
-      for (int k = 0; k < adj_count[sz(f)]; ++k) {
-        const Index g = adj_face[sz(f) * kSlots + static_cast<std::size_t>(k)];
-        const bool same = adj_same[sz(f) * kSlots + static_cast<std::size_t>(k)] != 0;
-        const signed char want = static_cast<signed char>(same ? 1 - flip[sz(f)] : flip[sz(f)]);
-        if (flip[sz(g)] < 0) {
-          flip[sz(g)] = want;
-          comp[sz(g)] = n_comp;
+      for (int k = 0; k < adj.count[sz(f)]; ++k) {
+        const Index g = adj.face[sz(f) * FaceAdjacency::kSlots + static_cast<std::size_t>(k)];
+        const bool same = adj.same[sz(f) * FaceAdjacency::kSlots + static_cast<std::size_t>(k)] != 0;
+        const auto want = static_cast<signed char>(same ? 1 - o.flip[sz(f)] : o.flip[sz(f)]);
+        if (o.flip[sz(g)] < 0) {
+          o.flip[sz(g)] = want;
+          o.comp[sz(g)] = o.n_comp;
           queue.push_back(g);
-        } else if (flip[sz(g)] != want) {
-          throw InvalidMeshError(fmt::format("elements {} and {} cannot be oriented consistently (the mesh is not "
-                                             "orientable, like a Möbius strip)",
-                                             f, g),
-                                 g);
+        } else if (o.flip[sz(g)] != want) {
+          throw InvalidMeshError(
+              fmt::format("elements {} and {} cannot be oriented consistently (the mesh is not "
+                          "orientable, like a Möbius strip)",
+                          f, g),
+              g);
         }
       }
     }
-    ++n_comp;
+    ++o.n_comp;
   }
-  // Make every component counter-clockwise: its total signed area must be positive.
-  std::vector<double> comp_area(sz(n_comp), 0.0);
+  return o;
+}
+
+/// Phase 5: every component counter-clockwise (its total signed area positive), noted in rep.
+void make_counter_clockwise(PolyMesh2& mesh, const Orientation& o, const ValidationOptions& opt,
+                            ValidationReport& rep) {
+  const Index m = mesh.n_faces();
+  std::vector<double> comp_area(sz(o.n_comp), 0.0);
   for (Index fi = 0; fi < m; ++fi) {
     const double a = signed_area(mesh.faces[sz(fi)], mesh.points);
-    comp_area[sz(comp[sz(fi)])] += flip[sz(fi)] ? -a : a;
+    comp_area[sz(o.comp[sz(fi)])] += o.flip[sz(fi)] ? -a : a;
   }
   Index inconsistent = 0, clockwise = 0;
   for (Index fi = 0; fi < m; ++fi) {
-    bool f_flip = flip[sz(fi)] != 0;
+    bool f_flip = o.flip[sz(fi)] != 0;
     if (f_flip) ++inconsistent;
-    if (comp_area[sz(comp[sz(fi)])] < 0) f_flip = !f_flip;
+    if (comp_area[sz(o.comp[sz(fi)])] < 0) f_flip = !f_flip;
     if (f_flip) {
       if (!opt.fix_orientation)
         throw InvalidMeshError(
-            fmt::format("element {} is oriented clockwise or against its neighbours (orientation fixing is off)", fi), fi);
+            fmt::format(
+                "element {} is oriented clockwise or against its neighbours (orientation fixing is off)", fi),
+            fi);
       flip_face(mesh.faces[sz(fi)]);
       ++rep.flipped_faces;
     }
   }
-  for (Index c = 0; c < n_comp; ++c)
+  for (Index c = 0; c < o.n_comp; ++c)
     if (comp_area[sz(c)] < 0) ++clockwise;
   if (inconsistent > 0)
     rep.notes.push_back(fmt::format("{} elements were oriented against their neighbours", inconsistent));
-  if (clockwise > 0) rep.notes.push_back(fmt::format("{} of {} components were clockwise", clockwise, n_comp));
+  if (clockwise > 0)
+    rep.notes.push_back(fmt::format("{} of {} components were clockwise", clockwise, o.n_comp));
   if (rep.flipped_faces > 0)
-    rep.notes.push_back(fmt::format("{} elements flipped to a consistent counter-clockwise orientation", rep.flipped_faces));
-  rep.n_components = n_comp;
-  if (n_comp > 1) rep.notes.push_back(fmt::format("the mesh has {} connected components", n_comp));
+    rep.notes.push_back(
+        fmt::format("{} elements flipped to a consistent counter-clockwise orientation", rep.flipped_faces));
+  rep.n_components = o.n_comp;
+  if (o.n_comp > 1) rep.notes.push_back(fmt::format("the mesh has {} connected components", o.n_comp));
+}
 
-  // Geometry: no degenerate element, no element folded over its neighbours, quads convex.
+/// Phase 6: no degenerate element, no element folded over its neighbours, quads convex.
+void check_geometry(const PolyMesh2& mesh, const ValidationOptions& opt) {
   const double diag = bbox_diagonal(mesh.points);
   const double area_tol = opt.degenerate_area_tol * diag * diag;
-  for (Index fi = 0; fi < m; ++fi) {
+  for (Index fi = 0; fi < mesh.n_faces(); ++fi) {
     const Face& f = mesh.faces[sz(fi)];
     const double a = signed_area(f, mesh.points);
     if (std::abs(a) <= area_tol)
@@ -234,24 +277,31 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
                                          fmt::join(f.v.begin(), f.v.begin() + f.size(), " ")),
                              fi);
     if (a < 0)
-      throw InvalidMeshError(fmt::format("element {} is folded over its neighbours (negative area {:.3g} after "
-                                         "consistent orientation)",
-                                         fi, a),
-                             fi);
+      throw InvalidMeshError(
+          fmt::format("element {} is folded over its neighbours (negative area {:.3g} after "
+                      "consistent orientation)",
+                      fi, a),
+          fi);
     if (f.size() == 4) {
       for (int k = 0; k < 4; ++k) {
         const Vec2& v = mesh.points[sz(f[k])];
         const double c = cross2(mesh.points[sz(f.next(k))] - v, mesh.points[sz(f.prev(k))] - v);
         if (!(c > area_tol))
-          throw InvalidMeshError(fmt::format("quad {} is not convex at vertex {} (corner {}): a valid rest quad needs "
-                                             "four corners turning left",
-                                             fi, f[k], k),
-                                 fi, f[k]);
+          throw InvalidMeshError(
+              fmt::format("quad {} is not convex at vertex {} (corner {}): a valid rest quad needs "
+                          "four corners turning left",
+                          fi, f[k], k),
+              fi, f[k]);
       }
     }
   }
+}
 
-  // Vertices: used, and manifold (one fan of faces around each).
+/// Phase 7: every vertex used (unless allowed) and at most two boundary edges at each. Returns the
+/// valence (faces per vertex).
+std::vector<Index> check_vertex_use(const PolyMesh2& mesh, const FaceAdjacency& adj,
+                                    const ValidationOptions& opt, ValidationReport& rep) {
+  const Index n = mesh.n_vertices();
   std::vector<Index> valence(sz(n), 0);
   for (const Face& f : mesh.faces)
     for (int k = 0; k < f.size(); ++k) ++valence[sz(f[k])];
@@ -261,50 +311,56 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
         Index twin = -1;  // an unused copy of a used vertex is the usual cause: name it
         for (Index u = 0; u < n && twin < 0; ++u)
           if (u != v && valence[sz(u)] > 0 && mesh.points[sz(u)] == mesh.points[sz(v)]) twin = u;
-        throw InvalidMeshError(fmt::format("vertex {} is not used by any element{}", v,
-                                           twin >= 0 ? fmt::format(" (it is a duplicate of vertex {})", twin)
-                                                     : std::string()),
-                               -1, v);
+        throw InvalidMeshError(
+            fmt::format("vertex {} is not used by any element{}", v,
+                        twin >= 0 ? fmt::format(" (it is a duplicate of vertex {})", twin) : std::string()),
+            -1, v);
       }
       ++rep.isolated_vertices;
     }
-    if (boundary_count[sz(v)] > 2)
+    if (adj.boundary_count[sz(v)] > 2)
       throw InvalidMeshError(
-          fmt::format("vertex {} is non-manifold: {} boundary edges meet there (elements touching only at a vertex)", v,
-                      boundary_count[sz(v)]),
+          fmt::format(
+              "vertex {} is non-manifold: {} boundary edges meet there (elements touching only at a vertex)",
+              v, adj.boundary_count[sz(v)]),
           -1, v);
   }
-  // Coincident vertices are legal (a slit, a crack) but usually an exporter's duplicates that cut
-  // the mesh apart: say so, since the pieces then deform independently.
-  {
-    std::vector<Index> order(sz(n));
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-      const Vec2 &p = mesh.points[sz(a)], &q = mesh.points[sz(b)];
-      return p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && a < b)));
-    });
-    Index first_a = -1, first_b = -1;
-    for (std::size_t k = 1; k < order.size(); ++k) {
-      if (mesh.points[sz(order[k])] != mesh.points[sz(order[k - 1])]) continue;
-      if (rep.coincident_pairs++ == 0) {
-        first_a = std::min(order[k], order[k - 1]);
-        first_b = std::max(order[k], order[k - 1]);
-      }
-    }
-    if (rep.coincident_pairs > 0) {
-      const Vec2& p = mesh.points[sz(first_a)];
-      rep.notes.push_back(fmt::format("vertices {} and {} coincide at ({:.10g}, {:.10g}){}: the elements on either side "
-                                      "are not connected there (duplicate vertices?)",
-                                      first_a, first_b, p.x(), p.y(),
-                                      rep.coincident_pairs > 1
-                                          ? fmt::format(", and {} more such pair{}", rep.coincident_pairs - 1,
-                                                        rep.coincident_pairs > 2 ? "s" : "")
-                                          : std::string()));
+  return valence;
+}
+
+/// Phase 8: coincident vertices are legal (a slit, a crack) but usually an exporter's duplicates
+/// that cut the mesh apart: say so, since the pieces then deform independently.
+void note_coincident_vertices(const PolyMesh2& mesh, ValidationReport& rep) {
+  std::vector<Index> order(sz(mesh.n_vertices()));
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    const Vec2 &p = mesh.points[sz(a)], &q = mesh.points[sz(b)];
+    return p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && a < b)));
+  });
+  Index first_a = -1, first_b = -1;
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    if (mesh.points[sz(order[k])] != mesh.points[sz(order[k - 1])]) continue;
+    if (rep.coincident_pairs++ == 0) {
+      first_a = std::min(order[k], order[k - 1]);
+      first_b = std::max(order[k], order[k - 1]);
     }
   }
-  // A vertex where two closed fans meet passes the count test; walking its fan finds it.
+  if (rep.coincident_pairs > 0) {
+    const Vec2& p = mesh.points[sz(first_a)];
+    rep.notes.push_back(fmt::format(
+        "vertices {} and {} coincide at ({:.10g}, {:.10g}){}: the elements on either side "
+        "are not connected there (duplicate vertices?)",
+        first_a, first_b, p.x(), p.y(),
+        rep.coincident_pairs > 1 ? fmt::format(", and {} more such pair{}", rep.coincident_pairs - 1,
+                                               rep.coincident_pairs > 2 ? "s" : "")
+                                 : std::string()));
+  }
+}
+
+/// Phase 9: a vertex where two closed fans meet passes the count test; walking its fan finds it.
+void check_vertex_fans(const PolyMesh2& mesh, const std::vector<Index>& valence) {
   const HalfedgeIndex he(mesh);
-  for (Index v = 0; v < n; ++v) {
+  for (Index v = 0; v < mesh.n_vertices(); ++v) {
     if (valence[sz(v)] == 0) continue;
     Index h0 = he.start[sz(v)];
     for (Index h = he.start[sz(v)]; h < he.start[sz(v) + 1]; ++h)
@@ -318,8 +374,23 @@ ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
     } while (h >= 0 && h != h0 && seen <= valence[sz(v)]);
     if (seen != valence[sz(v)])
       throw InvalidMeshError(
-          fmt::format("vertex {} is non-manifold: its {} elements form more than one fan", v, valence[sz(v)]), -1, v);
+          fmt::format("vertex {} is non-manifold: its {} elements form more than one fan", v, valence[sz(v)]),
+          -1, v);
   }
+}
+
+}  // namespace
+
+ValidationReport validate_mesh(PolyMesh2& mesh, const ValidationOptions& opt) {
+  ValidationReport rep;
+  check_points(mesh);
+  check_face_indices(mesh);
+  const FaceAdjacency adj = face_adjacency(mesh);
+  make_counter_clockwise(mesh, orient_consistently(mesh.n_faces(), adj), opt, rep);
+  check_geometry(mesh, opt);
+  const std::vector<Index> valence = check_vertex_use(mesh, adj, opt, rep);
+  note_coincident_vertices(mesh, rep);
+  check_vertex_fans(mesh, valence);
   return rep;
 }
 
@@ -343,7 +414,8 @@ MeshTopology build_topology(const PolyMesh2& mesh) {
     t.component_of_vertex[sz(v)] = label[sz(r)];
   }
   t.component_of_face.resize(sz(m));
-  for (Index fi = 0; fi < m; ++fi) t.component_of_face[sz(fi)] = t.component_of_vertex[sz(mesh.faces[sz(fi)][0])];
+  for (Index fi = 0; fi < m; ++fi)
+    t.component_of_face[sz(fi)] = t.component_of_vertex[sz(mesh.faces[sz(fi)][0])];
 
   // Fans: counter-clockwise around v; boundary fans start at the outgoing boundary edge.
   t.is_boundary_vertex.assign(sz(n), false);
@@ -394,12 +466,14 @@ MeshTopology build_topology(const PolyMesh2& mesh) {
     // catastrophically (a 1e-6 loop at 1e6 would get an area of either sign).
     const Vec2 o = mesh.points[sz(loop.verts[0])];
     for (std::size_t i = 0; i < k; ++i)
-      loop.area += 0.5 * cross2(mesh.points[sz(loop.verts[i])] - o, mesh.points[sz(loop.verts[(i + 1) % k])] - o);
+      loop.area +=
+          0.5 * cross2(mesh.points[sz(loop.verts[i])] - o, mesh.points[sz(loop.verts[(i + 1) % k])] - o);
     per_comp[sz(t.component_of_vertex[sz(v)])].push_back(std::move(loop));
   }
   for (Index c = 0; c < t.n_components; ++c) {
     auto& loops = per_comp[sz(c)];
-    std::stable_sort(loops.begin(), loops.end(), [](const LoopInfo& a, const LoopInfo& b) { return a.area > b.area; });
+    std::stable_sort(loops.begin(), loops.end(),
+                     [](const LoopInfo& a, const LoopInfo& b) { return a.area > b.area; });
     for (std::size_t i = 0; i < loops.size(); ++i) {
       t.boundary_loops.push_back(std::move(loops[i].verts));
       t.loop_component.push_back(c);

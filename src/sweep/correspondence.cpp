@@ -209,208 +209,271 @@ struct LoopResult {
   std::vector<std::string> notes;
 };
 
-LoopResult match_loop(const SourceLoop& sl, const LoopGeom& s, const LoopGeom& t, Index loop_id,
-                      const CorrespondenceOptions& opt) {
-  LoopResult res;
-  const std::size_t m = s.size(), q = t.size();
-  const double thr = opt.corner_angle_deg / to_deg;
-  const double h = s.length / static_cast<double>(m);  // mean node spacing
+/// The one place a corner report is filled: source node i of loop `loop` and, when j >= 0, target
+/// vertex j; `target_node` names the target mesh node for CornerMatch::target_mesh.
+CornerReport corner_report(Index loop, const SourceLoop& sl, const LoopGeom& s, std::size_t i,
+                           const LoopGeom& t, std::ptrdiff_t j, CornerMatch how, Index target_node = -1) {
+  CornerReport r;
+  r.loop = loop;
+  r.source_node = sl.nodes[i];
+  r.source_elements = sl.elems[i];
+  r.source_angle_deg = s.angle[i] * to_deg;
+  r.source_is_corner = sl.corner[i];
+  r.how = how;
+  const auto tj = static_cast<std::size_t>(j);
+  if (j >= 0) {
+    r.target_vertex = static_cast<Index>(j);
+    r.target_position = t.pts[tj];
+    r.target_angle_deg = t.angle[tj] * to_deg;
+  }
+  const char* plural = r.source_elements == 1 ? "" : "s";
+  switch (how) {
+    case CornerMatch::source_corner:
+      r.note = fmt::format("source corner {} ({} element{}, {:.1f}°) on target corner {} ({:.1f}°, {})",
+                           r.source_node, r.source_elements, plural, r.source_angle_deg, j,
+                           r.target_angle_deg, corner_kind(t.angle[tj]));
+      break;
+    case CornerMatch::unmatched:
+      r.note = fmt::format(
+          "source corner {} ({} elements, {:.1f}°) has no target corner: it lands on a smooth part",
+          r.source_node, r.source_elements, r.source_angle_deg);
+      break;
+    case CornerMatch::nearest_suitable:
+    case CornerMatch::nearest_unsuitable: {
+      const bool unsuitable = how == CornerMatch::nearest_unsuitable;
+      r.note = fmt::format("target corner {} ({:.1f}°, {}) took {}source node {} ({} element{}){}", j,
+                           r.target_angle_deg, corner_kind(t.angle[tj]),
+                           unsuitable ? "the unsuitable " : "nearest ", r.source_node, r.source_elements,
+                           plural, unsuitable ? ": no free node with two or more elements was near" : "");
+      break;
+    }
+    case CornerMatch::target_mesh:
+      r.note = fmt::format("source node {} ({} element{}, {:.1f}°) on target mesh node {} ({:.1f}°)",
+                           r.source_node, r.source_elements, plural, r.source_angle_deg, target_node,
+                           r.target_angle_deg);
+      break;
+  }
+  return r;
+}
 
-  std::vector<std::size_t> cs, ct;
-  for (std::size_t i = 0; i < m; ++i)
-    if (sl.corner[i]) cs.push_back(i);
-  for (std::size_t j = 0; j < q; ++j)
-    if (std::abs(t.angle[j] - pi) > thr) ct.push_back(j);
+/// Places the nodes of one source loop on its target loop in four steps: source corners onto
+/// target corners, the remaining target corners onto free source nodes, then chord-length
+/// placement between the matched pairs (the anchors).
+class LoopMatcher {
+public:
+  LoopMatcher(const SourceLoop& sl, const LoopGeom& s, const LoopGeom& t, Index loop_id,
+              const CorrespondenceOptions& opt)
+      : sl_(sl),
+        s_(s),
+        t_(t),
+        loop_(loop_id),
+        opt_(opt),
+        m_(s.size()),
+        h_(s.length / static_cast<double>(m_)),
+        src_used_(m_, false),
+        tgt_used_(t.size(), false) {}
 
-  // 1. Source corners onto target corners.
-  std::vector<std::vector<double>> cost(cs.size(), std::vector<double>(ct.size()));
-  std::vector<double> skip(cs.size());
-  for (std::size_t a = 0; a < cs.size(); ++a) {
-    const std::size_t i = cs[a];
-    const bool hard = sl.elems[i] == 1;
-    skip[a] = hard ? forbidden : opt.unmatched_source_corner_cost;
-    for (std::size_t b = 0; b < ct.size(); ++b) {
-      const std::size_t j = ct[b];
-      if (hard && t.angle[j] >= pi) {
-        cost[a][b] = 2.0 * forbidden;  // a single element cannot fill a reflex corner
-        continue;
+  LoopResult run() {
+    std::vector<std::size_t> cs, ct;
+    for (std::size_t i = 0; i < m_; ++i)
+      if (sl_.corner[i]) cs.push_back(i);
+    const double thr = opt_.corner_angle_deg / to_deg;
+    for (std::size_t j = 0; j < t_.size(); ++j)
+      if (std::abs(t_.angle[j] - pi) > thr) ct.push_back(j);
+    match_source_corners(cs, ct);
+    std::vector<std::size_t> rest;
+    for (std::size_t j : ct)
+      if (!tgt_used_[j]) rest.push_back(j);
+    if (anchors_.empty())
+      assign_without_anchors(rest);
+    else if (!rest.empty())
+      assign_between_anchors(rest);
+    place_between_anchors();
+    return std::move(res_);
+  }
+
+private:
+  void add(std::size_t i, std::ptrdiff_t j, CornerMatch how) {
+    res_.corners.push_back(corner_report(loop_, sl_, s_, i, t_, j, how));
+  }
+  void anchor(std::size_t i, std::size_t j) {
+    anchors_.push_back({i, t_.cum[j], static_cast<std::ptrdiff_t>(j)});
+    src_used_[i] = true;
+  }
+
+  /// Step 1: source corners onto target corners (cyclic, order-preserving); a source corner of a
+  /// single element that finds none is an error.
+  void match_source_corners(const std::vector<std::size_t>& cs, const std::vector<std::size_t>& ct) {
+    std::vector<std::vector<double>> cost(cs.size(), std::vector<double>(ct.size()));
+    std::vector<double> skip(cs.size());
+    for (std::size_t a = 0; a < cs.size(); ++a) {
+      const std::size_t i = cs[a];
+      const bool hard = sl_.elems[i] == 1;
+      skip[a] = hard ? forbidden : opt_.unmatched_source_corner_cost;
+      for (std::size_t b = 0; b < ct.size(); ++b) {
+        const std::size_t j = ct[b];
+        if (hard && t_.angle[j] >= pi) {
+          cost[a][b] = 2.0 * forbidden;  // a single element cannot fill a reflex corner
+          continue;
+        }
+        const double da = s_.angle[i] - t_.angle[j];
+        cost[a][b] = (s_.normalised(s_.pts[i]) - t_.normalised(t_.pts[j])).squaredNorm() + 0.25 * da * da;
       }
-      const double da = s.angle[i] - t.angle[j];
-      cost[a][b] = (s.normalised(s.pts[i]) - t.normalised(t.pts[j])).squaredNorm() + 0.25 * da * da;
     }
-  }
-  const auto pairs = match_corners_cyclic(cost, skip);
-  std::vector<Anchor> anchors;
-  std::vector<bool> src_used(m, false), tgt_used(q, false);
-  for (auto [a, b] : pairs) {
-    if (cost[a][b] >= forbidden) continue;
-    const std::size_t i = cs[a], j = ct[b];
-    anchors.push_back({i, t.cum[j], static_cast<std::ptrdiff_t>(j)});
-    src_used[i] = true;
-    tgt_used[j] = true;
-    CornerReport r;
-    r.loop = loop_id;
-    r.target_vertex = static_cast<Index>(j);
-    r.target_position = t.pts[j];
-    r.target_angle_deg = t.angle[j] * to_deg;
-    r.source_node = sl.nodes[i];
-    r.source_elements = sl.elems[i];
-    r.source_angle_deg = s.angle[i] * to_deg;
-    r.source_is_corner = true;
-    r.how = CornerMatch::source_corner;
-    r.note = fmt::format("source corner {} ({} element{}, {:.1f}°) on target corner {} ({:.1f}°, {})",
-                         sl.nodes[i], sl.elems[i], sl.elems[i] == 1 ? "" : "s", r.source_angle_deg, j,
-                         r.target_angle_deg, corner_kind(t.angle[j]));
-    res.corners.push_back(std::move(r));
-  }
-  for (std::size_t a = 0; a < cs.size(); ++a) {
-    const std::size_t i = cs[a];
-    if (src_used[i]) continue;
-    if (sl.elems[i] == 1) {
-      throw NoValidResultError(
-          fmt::format(
-              "source boundary node {} (loop {}) belongs to a single element, {}, so it must land on a "
-              "convex corner of the target outline, but no such corner is left for it: element {} would get "
-              "an angle of 180° or more there. Add a corner to the target outline near ({:.4g}, {:.4g}), or "
-              "use a source mesh whose boundary nodes have two or more elements there",
-              sl.nodes[i], loop_id, sl.first_face[i], sl.first_face[i], s.pts[i].x(), s.pts[i].y()),
-          sl.first_face[i]);
+    for (auto [a, b] : match_corners_cyclic(cost, skip)) {
+      if (cost[a][b] >= forbidden) continue;
+      const std::size_t i = cs[a], j = ct[b];
+      anchor(i, j);
+      tgt_used_[j] = true;
+      add(i, static_cast<std::ptrdiff_t>(j), CornerMatch::source_corner);
     }
-    CornerReport r;
-    r.loop = loop_id;
-    r.source_node = sl.nodes[i];
-    r.source_elements = sl.elems[i];
-    r.source_angle_deg = s.angle[i] * to_deg;
-    r.source_is_corner = true;
-    r.how = CornerMatch::unmatched;
-    r.note =
-        fmt::format("source corner {} ({} elements, {:.1f}°) has no target corner: it lands on a smooth part",
-                    sl.nodes[i], sl.elems[i], r.source_angle_deg);
-    res.corners.push_back(std::move(r));
+    for (const std::size_t i : cs) {
+      if (src_used_[i]) continue;
+      if (sl_.elems[i] == 1) {
+        throw NoValidResultError(
+            fmt::format(
+                "source boundary node {} (loop {}) belongs to a single element, {}, so it must land on a "
+                "convex corner of the target outline, but no such corner is left for it: element {} would "
+                "get "
+                "an angle of 180° or more there. Add a corner to the target outline near ({:.4g}, {:.4g}), "
+                "or "
+                "use a source mesh whose boundary nodes have two or more elements there",
+                sl_.nodes[i], loop_, sl_.first_face[i], sl_.first_face[i], s_.pts[i].x(), s_.pts[i].y()),
+            sl_.first_face[i]);
+      }
+      add(i, -1, CornerMatch::unmatched);
+    }
   }
 
-  // 2. Every other target corner gets the nearest suitable free source node.
-  std::vector<std::size_t> rest;
-  for (std::size_t j : ct)
-    if (!tgt_used[j]) rest.push_back(j);
-  auto report_assignment = [&](std::size_t j, std::size_t i) {
-    const double suit = suitability(t.angle[j], sl.elems[i]);
-    CornerReport r;
-    r.loop = loop_id;
-    r.target_vertex = static_cast<Index>(j);
-    r.target_position = t.pts[j];
-    r.target_angle_deg = t.angle[j] * to_deg;
-    r.source_node = sl.nodes[i];
-    r.source_elements = sl.elems[i];
-    r.source_angle_deg = s.angle[i] * to_deg;
-    r.source_is_corner = sl.corner[i];
-    r.how = suit >= forbidden ? CornerMatch::nearest_unsuitable : CornerMatch::nearest_suitable;
-    r.note = fmt::format("target corner {} ({:.1f}°, {}) took {}source node {} ({} element{}){}", j,
-                         r.target_angle_deg, corner_kind(t.angle[j]),
-                         suit >= forbidden ? "the unsuitable " : "nearest ", sl.nodes[i], sl.elems[i],
-                         sl.elems[i] == 1 ? "" : "s",
-                         suit >= forbidden ? ": no free node with two or more elements was near" : "");
-    res.corners.push_back(std::move(r));
-    anchors.push_back({i, t.cum[j], static_cast<std::ptrdiff_t>(j)});
-    src_used[i] = true;
-  };
-  auto too_few = [&](std::size_t corners, std::size_t nodes) {
+  /// Target corner j takes source node i in step 2.
+  void assign(std::size_t j, std::size_t i) {
+    const bool unsuitable = suitability(t_.angle[j], sl_.elems[i]) >= forbidden;
+    add(i, static_cast<std::ptrdiff_t>(j),
+        unsuitable ? CornerMatch::nearest_unsuitable : CornerMatch::nearest_suitable);
+    anchor(i, j);
+  }
+
+  [[noreturn]] void too_few(std::size_t corners, std::size_t nodes) const {
     throw NoValidResultError(
         fmt::format("loop {}: a stretch of the target outline has {} corners but the source has only {} free "
                     "boundary nodes "
                     "there; refine the source mesh along its boundary (or remove corners from the target)",
-                    loop_id, corners, nodes));
-  };
+                    loop_, corners, nodes));
+  }
 
-  if (anchors.empty()) {
-    const double delta = best_offset(s, t);
-    if (!rest.empty()) {
-      // Preferred source arc of each corner; cut the loop in the largest gap between them.
-      std::vector<double> pref(rest.size());
-      for (std::size_t c = 0; c < rest.size(); ++c)
-        pref[c] = wrap(t.cum[rest[c]] / t.length - delta, 1.0) * s.length;
-      std::vector<double> sorted = pref;
-      std::sort(sorted.begin(), sorted.end());
-      double gap = -1.0, cut = 0.0;
-      for (std::size_t c = 0; c < sorted.size(); ++c) {
-        const double a = sorted[c], b = c + 1 < sorted.size() ? sorted[c + 1] : sorted[0] + s.length;
-        if (b - a > gap) gap = b - a, cut = wrap(0.5 * (a + b), s.length);
-      }
-      // Corners in order after the cut.
-      std::vector<std::size_t> corder(rest.size());
-      std::iota(corder.begin(), corder.end(), 0);
-      std::sort(corder.begin(), corder.end(), [&](std::size_t x, std::size_t y) {
-        return wrap(pref[x] - cut, s.length) < wrap(pref[y] - cut, s.length);
-      });
-      std::vector<std::size_t> nodes(m);
-      std::iota(nodes.begin(), nodes.end(), 0);
-      std::sort(nodes.begin(), nodes.end(), [&](std::size_t x, std::size_t y) {
-        return wrap(s.cum[x] - cut, s.length) < wrap(s.cum[y] - cut, s.length);
-      });
-      if (rest.size() > m) too_few(rest.size(), m);
-      const auto pick = assign_in_order(rest.size(), m, [&](std::size_t c, std::size_t k) {
-        const std::size_t j = rest[corder[c]], i = nodes[k];
-        const double du = (wrap(s.cum[i] - cut, s.length) - wrap(pref[corder[c]] - cut, s.length)) / h;
-        return du * du + suitability(t.angle[j], sl.elems[i]);
-      });
-      for (std::size_t c = 0; c < rest.size(); ++c) report_assignment(rest[corder[c]], nodes[pick[c]]);
-    } else {
-      // No corner anywhere: the best-aligned start fixes the placement.
-      anchors.push_back({0, wrap(s.cum[0] / s.length + delta, 1.0) * t.length, -1});
+  /// Step 2 without anchors: the best rotation of the whole loop gives each target corner a
+  /// preferred source arc; the loop is cut in the largest gap between them and the corners take
+  /// nodes in order after the cut. No corner at all: the best-aligned start is the one anchor.
+  void assign_without_anchors(const std::vector<std::size_t>& rest) {
+    const double delta = best_offset(s_, t_);
+    if (rest.empty()) {
+      anchors_.push_back({0, wrap(s_.cum[0] / s_.length + delta, 1.0) * t_.length, -1});
+      return;
     }
-  } else if (!rest.empty()) {
-    std::sort(anchors.begin(), anchors.end(), [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
-    const std::vector<Anchor> fixed = anchors;
+    std::vector<double> pref(rest.size());
+    for (std::size_t c = 0; c < rest.size(); ++c)
+      pref[c] = wrap(t_.cum[rest[c]] / t_.length - delta, 1.0) * s_.length;
+    std::vector<double> sorted = pref;
+    std::sort(sorted.begin(), sorted.end());
+    double gap = -1.0, cut = 0.0;
+    for (std::size_t c = 0; c < sorted.size(); ++c) {
+      const double a = sorted[c], b = c + 1 < sorted.size() ? sorted[c + 1] : sorted[0] + s_.length;
+      if (b - a > gap) gap = b - a, cut = wrap(0.5 * (a + b), s_.length);
+    }
+    // Corners in order after the cut.
+    std::vector<std::size_t> corder(rest.size());
+    std::iota(corder.begin(), corder.end(), 0);
+    std::sort(corder.begin(), corder.end(), [&](std::size_t x, std::size_t y) {
+      return wrap(pref[x] - cut, s_.length) < wrap(pref[y] - cut, s_.length);
+    });
+    std::vector<std::size_t> nodes(m_);
+    std::iota(nodes.begin(), nodes.end(), 0);
+    std::sort(nodes.begin(), nodes.end(), [&](std::size_t x, std::size_t y) {
+      return wrap(s_.cum[x] - cut, s_.length) < wrap(s_.cum[y] - cut, s_.length);
+    });
+    if (rest.size() > m_) too_few(rest.size(), m_);
+    const auto pick = assign_in_order(rest.size(), m_, [&](std::size_t c, std::size_t k) {
+      const std::size_t j = rest[corder[c]], i = nodes[k];
+      const double du = (wrap(s_.cum[i] - cut, s_.length) - wrap(pref[corder[c]] - cut, s_.length)) / h_;
+      return du * du + suitability(t_.angle[j], sl_.elems[i]);
+    });
+    for (std::size_t c = 0; c < rest.size(); ++c) assign(rest[corder[c]], nodes[pick[c]]);
+  }
+
+  /// Step 2 between anchors: the target corners strictly between two consecutive anchors take
+  /// the source nodes strictly between them, near their proportional arc position.
+  void assign_between_anchors(const std::vector<std::size_t>& rest) {
+    std::sort(anchors_.begin(), anchors_.end(),
+              [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
+    const std::vector<Anchor> fixed = anchors_;
     for (std::size_t a = 0; a < fixed.size(); ++a) {
       const Anchor& A = fixed[a];
       const Anchor& B = fixed[(a + 1) % fixed.size()];
-      double span_s = wrap(s.cum[B.src] - s.cum[A.src], s.length);
-      double span_t = wrap(B.arc - A.arc, t.length);
-      if (fixed.size() == 1) span_s = s.length, span_t = t.length;
+      double span_s = wrap(s_.cum[B.src] - s_.cum[A.src], s_.length);
+      double span_t = wrap(B.arc - A.arc, t_.length);
+      if (fixed.size() == 1) span_s = s_.length, span_t = t_.length;
       std::vector<std::size_t> corners;  // target corners strictly inside, in order
       for (std::size_t j : rest) {
-        const double d = wrap(t.cum[j] - A.arc, t.length);
+        const double d = wrap(t_.cum[j] - A.arc, t_.length);
         if (d > 0.0 && d < span_t) corners.push_back(j);
       }
       if (corners.empty()) continue;
       std::sort(corners.begin(), corners.end(), [&](std::size_t x, std::size_t y) {
-        return wrap(t.cum[x] - A.arc, t.length) < wrap(t.cum[y] - A.arc, t.length);
+        return wrap(t_.cum[x] - A.arc, t_.length) < wrap(t_.cum[y] - A.arc, t_.length);
       });
       std::vector<std::size_t> nodes;  // source nodes strictly inside
-      for (std::size_t k = 1; k < m; ++k) {
-        const std::size_t i = (A.src + k) % m;
+      for (std::size_t k = 1; k < m_; ++k) {
+        const std::size_t i = (A.src + k) % m_;
         if (fixed.size() > 1 && i == B.src) break;
         nodes.push_back(i);
       }
       if (corners.size() > nodes.size()) too_few(corners.size(), nodes.size());
       const auto pick = assign_in_order(corners.size(), nodes.size(), [&](std::size_t c, std::size_t k) {
         const std::size_t j = corners[c], i = nodes[k];
-        const double pref = wrap(t.cum[j] - A.arc, t.length) / span_t * span_s;
-        const double du = (wrap(s.cum[i] - s.cum[A.src], s.length) - pref) / h;
-        return du * du + suitability(t.angle[j], sl.elems[i]);
+        const double pref = wrap(t_.cum[j] - A.arc, t_.length) / span_t * span_s;
+        const double du = (wrap(s_.cum[i] - s_.cum[A.src], s_.length) - pref) / h_;
+        return du * du + suitability(t_.angle[j], sl_.elems[i]);
       });
-      for (std::size_t c = 0; c < corners.size(); ++c) report_assignment(corners[c], nodes[pick[c]]);
+      for (std::size_t c = 0; c < corners.size(); ++c) assign(corners[c], nodes[pick[c]]);
     }
   }
 
-  // 3. Chord-length placement between consecutive anchors.
-  std::sort(anchors.begin(), anchors.end(), [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
-  res.targets.assign(m, Vec2::Zero());
-  for (std::size_t a = 0; a < anchors.size(); ++a) {
-    const Anchor& A = anchors[a];
-    const Anchor& B = anchors[(a + 1) % anchors.size()];
-    double span_s = wrap(s.cum[B.src] - s.cum[A.src], s.length);
-    double span_t = wrap(B.arc - A.arc, t.length);
-    if (anchors.size() == 1) span_s = s.length, span_t = t.length;
-    res.targets[A.src] = A.tvert >= 0 ? t.pts[static_cast<std::size_t>(A.tvert)] : t.at(A.arc);
-    for (std::size_t k = 1; k < m; ++k) {
-      const std::size_t i = (A.src + k) % m;
-      if (i == B.src) break;
-      const double f = wrap(s.cum[i] - s.cum[A.src], s.length) / span_s;
-      res.targets[i] = t.at(A.arc + f * span_t);
+  /// Step 3: chord-length placement between consecutive anchors.
+  void place_between_anchors() {
+    std::sort(anchors_.begin(), anchors_.end(),
+              [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
+    res_.targets.assign(m_, Vec2::Zero());
+    for (std::size_t a = 0; a < anchors_.size(); ++a) {
+      const Anchor& A = anchors_[a];
+      const Anchor& B = anchors_[(a + 1) % anchors_.size()];
+      double span_s = wrap(s_.cum[B.src] - s_.cum[A.src], s_.length);
+      double span_t = wrap(B.arc - A.arc, t_.length);
+      if (anchors_.size() == 1) span_s = s_.length, span_t = t_.length;
+      res_.targets[A.src] = A.tvert >= 0 ? t_.pts[static_cast<std::size_t>(A.tvert)] : t_.at(A.arc);
+      for (std::size_t k = 1; k < m_; ++k) {
+        const std::size_t i = (A.src + k) % m_;
+        if (i == B.src) break;
+        const double f = wrap(s_.cum[i] - s_.cum[A.src], s_.length) / span_s;
+        res_.targets[i] = t_.at(A.arc + f * span_t);
+      }
     }
   }
-  return res;
+
+  const SourceLoop& sl_;
+  const LoopGeom& s_;
+  const LoopGeom& t_;
+  Index loop_;
+  const CorrespondenceOptions& opt_;
+  std::size_t m_;
+  double h_;  // mean node spacing
+  std::vector<Anchor> anchors_;
+  std::vector<bool> src_used_, tgt_used_;
+  LoopResult res_;
+};
+
+LoopResult match_loop(const SourceLoop& sl, const LoopGeom& s, const LoopGeom& t, Index loop_id,
+                      const CorrespondenceOptions& opt) {
+  return LoopMatcher(sl, s, t, loop_id, opt).run();
 }
 
 /// Pairs target loops with source loops: 0 with 0, holes by centroid (relative to the outer
@@ -610,20 +673,9 @@ Correspondence match_boundaries_to_mesh(const PolyMesh2& source, const MeshTopol
       }
       lc.targets.push_back(t.pts[tj]);
       if (std::abs(t.angle[tj] - pi) > thr || sl.loops[i].corner[k]) {
-        CornerReport r;
-        r.loop = static_cast<Index>(i);
-        r.target_vertex = static_cast<Index>(tj);
-        r.target_position = t.pts[tj];
-        r.target_angle_deg = t.angle[tj] * to_deg;
-        r.source_node = sl.loops[i].nodes[k];
-        r.source_elements = sl.loops[i].elems[k];
-        r.source_angle_deg = s.angle[k] * to_deg;
-        r.source_is_corner = sl.loops[i].corner[k];
-        r.how = CornerMatch::target_mesh;
-        r.note = fmt::format("source node {} ({} element{}, {:.1f}°) on target mesh node {} ({:.1f}°)",
-                             r.source_node, r.source_elements, r.source_elements == 1 ? "" : "s",
-                             r.source_angle_deg, tt.boundary_loops[j][tj], r.target_angle_deg);
-        c.corners.push_back(std::move(r));
+        c.corners.push_back(corner_report(static_cast<Index>(i), sl.loops[i], s, k, t,
+                                          static_cast<std::ptrdiff_t>(tj), CornerMatch::target_mesh,
+                                          tt.boundary_loops[j][tj]));
       }
     }
     lc.target_outline = t.pts;

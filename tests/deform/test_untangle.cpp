@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include "../../src/deform/untangle_stages.hpp"
 #include "util/index.hpp"
 
 namespace rigidsweep {

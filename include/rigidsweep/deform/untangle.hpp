@@ -4,8 +4,6 @@
 // the regularised foldover-free energy of Garanzha et al. 2021 with a damped Newton method.
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
-#include <Eigen/Core>
-
 #include <functional>
 #include <optional>
 #include <span>
@@ -154,15 +152,5 @@ UntangleLinearSolver parse_untangle_linear_solver(std::string_view s);
 
 /// \throw InvalidInputError for out-of-range options
 void check_options(const UntangleOptions& options);
-
-namespace detail {
-/// The per-triangle energy f_ε(J) = (tr JᵀJ + λ(det²J + 1)) / χ(det J, ε), χ(D, ε) = (D +
-/// sqrt(ε² + D²)) / 2, with its gradient and Hessian with respect to (J00, J01, J10, J11) when
-/// the pointers are not null. Exposed for tests.
-double untangle_energy(const Eigen::Matrix2d& J, double eps, double lambda, Eigen::Vector4d* grad,
-                       Eigen::Matrix4d* hess);
-/// χ(D, ε), evaluated without cancellation for D < 0.
-double untangle_chi(double det, double eps);
-}  // namespace detail
 
 }  // namespace rigidsweep
