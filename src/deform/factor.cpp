@@ -166,6 +166,26 @@ void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
   }
 }
 
+void SparseFactor::solve(std::span<const double> b, std::span<double> x) {
+  Impl& s = *impl_;
+  const BlasThreads blas(s.options.blas_threads);
+  if (!s.L) throw SolverError("internal: solve before factorize");
+  if (s.complex) throw SolverError("internal: a real right-hand side for a complex factor");
+  const auto n = static_cast<std::size_t>(s.n);
+  if (b.size() != n || x.size() != n) throw SolverError("internal: right-hand side of the wrong size");
+  cholmod_dense B{};
+  B.nrow = n;
+  B.ncol = 1;
+  B.nzmax = n;
+  B.d = n;
+  B.x = const_cast<double*>(b.data());
+  B.xtype = CHOLMOD_REAL;
+  B.dtype = CHOLMOD_DOUBLE;
+  if (!cholmod_solve2(CHOLMOD_A, s.L, &B, nullptr, &s.X, nullptr, &s.Y, &s.E, &s.common))
+    throw SolverError(fmt::format("the triangular solve failed (CHOLMOD status {})", s.common.status));
+  std::memcpy(x.data(), s.X->x, sizeof(double) * n);
+}
+
 bool SparseFactor::is_complex() const noexcept { return impl_->complex; }
 bool SparseFactor::is_supernodal() const noexcept { return impl_->L && impl_->L->is_super; }
 Eigen::Index SparseFactor::rows() const noexcept { return impl_->n; }

@@ -1,11 +1,11 @@
 // The Newton solver of the untangler (docs/UNTANGLE.md): the outer ε iterations of Garanzha et al.
 // 2021 around damped Newton steps with a backtracking line search, within the wall-clock budget.
-#include <Eigen/CholmodSupport>
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/deform/untangle.hpp>
+#include <rigidsweep/error.hpp>
 
 #include "untangle_stages.hpp"
 #include "util/index.hpp"
@@ -16,34 +16,29 @@ namespace {
 
 using util::sz;
 
-/// Sparse Cholesky of the Newton matrix: Eigen's simplicial LDLᵀ for small regions, CHOLMOD's
-/// supernodal LLᵀ for large ones.
+/// The library's sparse factor on the Newton matrix: simplicial below cholmod_min_vertices
+/// optimised vertices (or with linear_solver = eigen), supernodal from there (or with cholmod).
+/// The pattern of R.H is fixed per region, so every Newton step refactorises numerically only.
 class NewtonSolver {
 public:
-  explicit NewtonSolver(bool supernodal) : supernodal_(supernodal) {}
-  void analyze(const Eigen::SparseMatrix<double>& H) {
-    if (supernodal_)
-      cholmod_.analyzePattern(H);
-    else
-      ldlt_.analyzePattern(H);
-  }
+  explicit NewtonSolver(bool supernodal)
+      : factor_(FactorOptions{.kind = supernodal ? FactorKind::supernodal : FactorKind::simplicial}) {}
   bool factorize(const Eigen::SparseMatrix<double>& H) {
-    if (supernodal_) {
-      cholmod_.factorize(H);
-      return cholmod_.info() == Eigen::Success;
+    try {
+      factor_.factorize(H);
+      return true;
+    } catch (const SolverError&) {
+      return false;  // not positive definite: the caller shifts the diagonal and retries
     }
-    ldlt_.factorize(H);
-    return ldlt_.info() == Eigen::Success;
   }
-  Eigen::VectorXd solve(const Eigen::VectorXd& b) {
-    if (supernodal_) return cholmod_.solve(b);
-    return ldlt_.solve(b);
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    x.resize(b.size());
+    factor_.solve(std::span<const double>(b.data(), static_cast<std::size_t>(b.size())),
+                  std::span<double>(x.data(), static_cast<std::size_t>(x.size())));
   }
 
 private:
-  bool supernodal_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt_;
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> cholmod_;
+  SparseFactor factor_;
 };
 
 /// Factorises R.H after a tiny diagonal shift (which keeps the factorisation defined where the
@@ -89,7 +84,8 @@ void newton_iterations(Region& R, std::vector<Vec2>& x, double eps, const Untang
   for (int inner = 0; inner < opt.max_inner; ++inner) {
     double e_cur = evaluate(R, x, eps, opt.lambda, &g, true).energy;
     if (!factorize_shifted(R, solver)) break;
-    step = -solver.solve(g);
+    solver.solve(g, step);
+    step = -step;
     ++res.newton_iterations;
     const double dec = -g.dot(step);
     if (!(dec > opt.inner_tolerance * std::abs(e_cur))) break;
@@ -137,7 +133,6 @@ RegionOutcome solve_region(const PolyMesh2& mesh, std::vector<Vec2>& x, Region& 
                           (opt.linear_solver == UntangleLinearSolver::automatic &&
                            static_cast<Index>(m) >= opt.cholmod_min_vertices);
   NewtonSolver solver(supernodal);
-  solver.analyze(R.H);
   const double lambda = opt.lambda;
 
   Eval ev = evaluate(R, x, opt.epsilon_floor, lambda, nullptr, false);

@@ -301,6 +301,25 @@ private:
     src_used_[i] = true;
   }
 
+  void sort_anchors() {
+    std::sort(anchors_.begin(), anchors_.end(),
+              [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
+  }
+
+  /// Anchor a, the next one (cyclically) and the source and target arc lengths from a to it (the
+  /// whole loops for a single anchor).
+  struct Span {
+    const Anchor& A;
+    const Anchor& B;
+    double s, t;
+  };
+  Span span_after(const std::vector<Anchor>& anchors, std::size_t a) const {
+    const Anchor& A = anchors[a];
+    const Anchor& B = anchors[(a + 1) % anchors.size()];
+    if (anchors.size() == 1) return {A, B, s_.length, t_.length};
+    return {A, B, wrap(s_.cum[B.src] - s_.cum[A.src], s_.length), wrap(B.arc - A.arc, t_.length)};
+  }
+
   /// Step 1: source corners onto target corners (cyclic, order-preserving); a source corner of a
   /// single element that finds none is an error.
   void match_source_corners(const std::vector<std::size_t>& cs, const std::vector<std::size_t>& ct) {
@@ -403,15 +422,12 @@ private:
   /// Step 2 between anchors: the target corners strictly between two consecutive anchors take
   /// the source nodes strictly between them, near their proportional arc position.
   void assign_between_anchors(const std::vector<std::size_t>& rest) {
-    std::sort(anchors_.begin(), anchors_.end(),
-              [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
+    sort_anchors();
     const std::vector<Anchor> fixed = anchors_;
     for (std::size_t a = 0; a < fixed.size(); ++a) {
-      const Anchor& A = fixed[a];
-      const Anchor& B = fixed[(a + 1) % fixed.size()];
-      double span_s = wrap(s_.cum[B.src] - s_.cum[A.src], s_.length);
-      double span_t = wrap(B.arc - A.arc, t_.length);
-      if (fixed.size() == 1) span_s = s_.length, span_t = t_.length;
+      const Span sp = span_after(fixed, a);
+      const Anchor &A = sp.A, &B = sp.B;
+      const double span_s = sp.s, span_t = sp.t;
       std::vector<std::size_t> corners;  // target corners strictly inside, in order
       for (std::size_t j : rest) {
         const double d = wrap(t_.cum[j] - A.arc, t_.length);
@@ -440,15 +456,12 @@ private:
 
   /// Step 3: chord-length placement between consecutive anchors.
   void place_between_anchors() {
-    std::sort(anchors_.begin(), anchors_.end(),
-              [](const Anchor& x, const Anchor& y) { return x.src < y.src; });
+    sort_anchors();
     res_.targets.assign(m_, Vec2::Zero());
     for (std::size_t a = 0; a < anchors_.size(); ++a) {
-      const Anchor& A = anchors_[a];
-      const Anchor& B = anchors_[(a + 1) % anchors_.size()];
-      double span_s = wrap(s_.cum[B.src] - s_.cum[A.src], s_.length);
-      double span_t = wrap(B.arc - A.arc, t_.length);
-      if (anchors_.size() == 1) span_s = s_.length, span_t = t_.length;
+      const Span sp = span_after(anchors_, a);
+      const Anchor &A = sp.A, &B = sp.B;
+      const double span_s = sp.s, span_t = sp.t;
       res_.targets[A.src] = A.tvert >= 0 ? t_.pts[static_cast<std::size_t>(A.tvert)] : t_.at(A.arc);
       for (std::size_t k = 1; k < m_; ++k) {
         const std::size_t i = (A.src + k) % m_;

@@ -350,7 +350,7 @@ TEST(Untangle, DiskOntoDeepStarQuads) {
     EXPECT_LE(r.iterations, 10);  // measured: 3 outer / under 30 Newton iterations
     EXPECT_LE(r.newton_iterations, 120);
 #ifdef NDEBUG
-    EXPECT_LT(r.seconds, 10.0);  // ~0.3 s of CPU in Release; loose for a shared, loaded machine
+    EXPECT_LT(r.seconds, 10.0);  // a loose bound: the machine may be shared and loaded
 #endif
   }
 }

@@ -53,6 +53,9 @@ public:
   /// Real factor: solves A x = b for the real and imaginary parts of b as two right-hand sides.
   /// Complex factor: solves A x = b. `x` may alias `b`.
   void solve(std::span<const Complex> b, std::span<Complex> x);
+  /// Real factor only: solves A x = b for one real right-hand side. `x` may alias `b`.
+  /// \throw SolverError for a complex factor or sizes that do not match
+  void solve(std::span<const double> b, std::span<double> x);
 
   bool is_complex() const noexcept;
   Eigen::Index rows() const noexcept;

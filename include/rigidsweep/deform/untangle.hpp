@@ -22,11 +22,11 @@ enum class UntangleReference {
                 ///< like rest_scaled
 };
 
-/// Sparse Cholesky used by the Newton steps.
+/// Sparse Cholesky used by the Newton steps (both are the library's SparseFactor, CHOLMOD).
 enum class UntangleLinearSolver {
-  automatic,  ///< eigen below cholmod_min_vertices optimised vertices, cholmod from there
-  eigen,      ///< Eigen's simplicial LDLᵀ (AMD ordering)
-  cholmod,    ///< SuiteSparse CHOLMOD, supernodal LLᵀ
+  automatic,  ///< simplicial below cholmod_min_vertices optimised vertices, supernodal from there
+  eigen,      ///< simplicial LLᵀ, no BLAS calls (the name is kept from when this was Eigen's LDLᵀ)
+  cholmod,    ///< supernodal LLᵀ (BLAS)
 };
 
 enum class UntangleStatus {
@@ -76,7 +76,7 @@ struct UntangleOptions {
   double epsilon_floor = 1e-9;   ///< smallest ε (det J is relative to the reference, so ~1)
   bool check_boundary = true;    ///< run find_boundary_obstructions() first; fail at once if any
   UntangleLinearSolver linear_solver = UntangleLinearSolver::automatic;
-  Index cholmod_min_vertices = 8000;  ///< automatic: CHOLMOD from this many optimised vertices
+  Index cholmod_min_vertices = 8000;  ///< automatic: supernodal from this many optimised vertices
   double max_seconds = 0.0;      ///< wall-clock limit (steady clock), <= 0: none
   /// Called after every outer iteration; return false to stop (UntangleStatus::interrupted).
   std::function<bool(const UntangleProgress&)> should_continue;
