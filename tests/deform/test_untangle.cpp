@@ -499,6 +499,32 @@ StarCase reflex_corner_case() {
   return c;
 }
 
+// Both factor kinds of the Newton steps (simplicial, supernodal) untangle the same start to the
+// same mesh up to round-off.
+TEST(Untangle, SimplicialAndSupernodalFactorsAgree) {
+  const PolyMesh2 m = triangulate(quad_grid(10, 10));
+  const std::vector<Index> fixed = boundary_vertices(m);
+  std::vector<Vec2> start = m.points;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  for (std::size_t i = 0; i < start.size(); ++i)
+    if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<Index>(i))) start[i] += Vec2(u(rng), u(rng));
+  UntangleOptions opt;
+  opt.local_first = false;  // the global pass only, so that every move goes through the factor
+  std::vector<Vec2> xs = start, xc = start;
+  opt.linear_solver = UntangleLinearSolver::eigen;
+  const UntangleResult rs = untangle(m, xs, fixed, opt);
+  opt.linear_solver = UntangleLinearSolver::cholmod;
+  const UntangleResult rc = untangle(m, xc, fixed, opt);
+  ASSERT_TRUE(rs.success) << rs.message;
+  ASSERT_TRUE(rc.success) << rc.message;
+  EXPECT_EQ(rs.iterations, rc.iterations);
+  double diff = 0.0;
+  for (std::size_t i = 0; i < xs.size(); ++i) diff = std::max(diff, (xs[i] - xc[i]).norm());
+  EXPECT_LT(diff, 1e-6);
+  expect_fixed_unchanged(start, xc, fixed);
+}
+
 TEST(Untangle, ReflexBoundaryQuadIsNamedAndReportedAsFailure) {
   StarCase c = reflex_corner_case();
   ASSERT_GT(count_invalid(c.mesh, c.x), 0);
