@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include "../../src/deform/untangle_stages.hpp"
 #include "util/index.hpp"
 
 namespace rigidsweep {
@@ -349,7 +350,7 @@ TEST(Untangle, DiskOntoDeepStarQuads) {
     EXPECT_LE(r.iterations, 10);  // measured: 3 outer / under 30 Newton iterations
     EXPECT_LE(r.newton_iterations, 120);
 #ifdef NDEBUG
-    EXPECT_LT(r.seconds, 10.0);  // ~0.3 s of CPU in Release; loose for a shared, loaded machine
+    EXPECT_LT(r.seconds, 10.0);  // a loose bound: the machine may be shared and loaded
 #endif
   }
 }
@@ -496,6 +497,32 @@ StarCase reflex_corner_case() {
   c.x[0] = Vec2(0.2, 0.2);
   c.fixed = boundary_vertices(c.mesh);
   return c;
+}
+
+// Both factor kinds of the Newton steps (simplicial, supernodal) untangle the same start to the
+// same mesh up to round-off.
+TEST(Untangle, SimplicialAndSupernodalFactorsAgree) {
+  const PolyMesh2 m = triangulate(quad_grid(10, 10));
+  const std::vector<Index> fixed = boundary_vertices(m);
+  std::vector<Vec2> start = m.points;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  for (std::size_t i = 0; i < start.size(); ++i)
+    if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<Index>(i))) start[i] += Vec2(u(rng), u(rng));
+  UntangleOptions opt;
+  opt.local_first = false;  // the global pass only, so that every move goes through the factor
+  std::vector<Vec2> xs = start, xc = start;
+  opt.linear_solver = UntangleLinearSolver::eigen;
+  const UntangleResult rs = untangle(m, xs, fixed, opt);
+  opt.linear_solver = UntangleLinearSolver::cholmod;
+  const UntangleResult rc = untangle(m, xc, fixed, opt);
+  ASSERT_TRUE(rs.success) << rs.message;
+  ASSERT_TRUE(rc.success) << rc.message;
+  EXPECT_EQ(rs.iterations, rc.iterations);
+  double diff = 0.0;
+  for (std::size_t i = 0; i < xs.size(); ++i) diff = std::max(diff, (xs[i] - xc[i]).norm());
+  EXPECT_LT(diff, 1e-6);
+  expect_fixed_unchanged(start, xc, fixed);
 }
 
 TEST(Untangle, ReflexBoundaryQuadIsNamedAndReportedAsFailure) {

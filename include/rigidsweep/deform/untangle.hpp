@@ -4,8 +4,6 @@
 // the regularised foldover-free energy of Garanzha et al. 2021 with a damped Newton method.
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 
-#include <Eigen/Core>
-
 #include <functional>
 #include <optional>
 #include <span>
@@ -24,11 +22,11 @@ enum class UntangleReference {
                 ///< like rest_scaled
 };
 
-/// Sparse Cholesky used by the Newton steps.
+/// Sparse Cholesky used by the Newton steps (both are the library's SparseFactor, CHOLMOD).
 enum class UntangleLinearSolver {
-  automatic,  ///< eigen below cholmod_min_vertices optimised vertices, cholmod from there
-  eigen,      ///< Eigen's simplicial LDLᵀ (AMD ordering)
-  cholmod,    ///< SuiteSparse CHOLMOD, supernodal LLᵀ
+  automatic,  ///< simplicial below cholmod_min_vertices optimised vertices, supernodal from there
+  eigen,      ///< simplicial LLᵀ, no BLAS calls (the name is kept from when this was Eigen's LDLᵀ)
+  cholmod,    ///< supernodal LLᵀ (BLAS)
 };
 
 enum class UntangleStatus {
@@ -78,7 +76,7 @@ struct UntangleOptions {
   double epsilon_floor = 1e-9;   ///< smallest ε (det J is relative to the reference, so ~1)
   bool check_boundary = true;    ///< run find_boundary_obstructions() first; fail at once if any
   UntangleLinearSolver linear_solver = UntangleLinearSolver::automatic;
-  Index cholmod_min_vertices = 8000;  ///< automatic: CHOLMOD from this many optimised vertices
+  Index cholmod_min_vertices = 8000;  ///< automatic: supernodal from this many optimised vertices
   double max_seconds = 0.0;      ///< wall-clock limit (steady clock), <= 0: none
   /// Called after every outer iteration; return false to stop (UntangleStatus::interrupted).
   std::function<bool(const UntangleProgress&)> should_continue;
@@ -154,15 +152,5 @@ UntangleLinearSolver parse_untangle_linear_solver(std::string_view s);
 
 /// \throw InvalidInputError for out-of-range options
 void check_options(const UntangleOptions& options);
-
-namespace detail {
-/// The per-triangle energy f_ε(J) = (tr JᵀJ + λ(det²J + 1)) / χ(det J, ε), χ(D, ε) = (D +
-/// sqrt(ε² + D²)) / 2, with its gradient and Hessian with respect to (J00, J01, J10, J11) when
-/// the pointers are not null. Exposed for tests.
-double untangle_energy(const Eigen::Matrix2d& J, double eps, double lambda, Eigen::Vector4d* grad,
-                       Eigen::Matrix4d* hess);
-/// χ(D, ε), evaluated without cancellation for D < 0.
-double untangle_chi(double det, double eps);
-}  // namespace detail
 
 }  // namespace rigidsweep
