@@ -40,7 +40,8 @@ public:
     for (std::size_t i = 0; i < table.size(); ++i) {
       const DeformOptionRow& row = table[i];
       std::string names = option_flag(row.name);
-      for (std::string_view alias : row.aliases) names += "," + option_flag(alias);
+      // append, not "," + string: GCC 12's -Wrestrict misfires on operator+(const char*, string&&)
+      for (std::string_view alias : row.aliases) names.append(",").append(option_flag(alias));
       std::string help(row.help);
       if (row.choices) help += ": " + fmt::format("{}", fmt::join(row.choices(), " | "));
       help += fmt::format(" (default {})", option_value_text(values_[i]));
