@@ -6,7 +6,8 @@ namespace rigidsweep::detail {
 
 void FacePattern::build(const PolyMesh2& mesh) {
   // Bucketed by column (a counting sort), then each column's few rows sorted and deduplicated:
-  // linear in the faces, where one sort of all (column, row) keys was 0.6 s at 1M vertices.
+  // linear in the faces, where one sort of all (column, row) keys dominated the setup of large
+  // meshes.
   n_ = mesh.n_vertices();
   const auto n = static_cast<std::size_t>(n_);
   HugeVector<int> count(n + 1, 0);

@@ -6,13 +6,13 @@
 // to the rest size (a rotation), then E2 = Σ_t Σ_edges |(v_i − v_j) − R_t (s_i − s_j)|², one
 // prefactored n×n edge-Laplacian solve (the paper's H) shared by x and y. Quads enter as their
 // four corner triangles. Internal to src/deform (the Deformer's Method::igarashi).
-#include <Eigen/SparseCore>
 #include <array>
-#include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/deform/options.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <span>
 #include <vector>
+
+#include "constrained_quadratic.hpp"
 
 namespace rigidsweep::detail {
 
@@ -22,19 +22,7 @@ struct IgarashiOutput {
   double energy1 = 0.0;          ///< E1 at step 1 (soft penalty included)
   double energy2_initial = 0.0;  ///< E2 at step 1 with the fitted rotations
   double energy2 = 0.0;          ///< E2 at step 2
-  int linear_solves = 0;
-  double linear_seconds = 0.0;
-};
-
-/// A real symmetric system with some unknowns fixed (hard: eliminated; soft: κ penalties).
-struct ReducedSystem {
-  SparseFactor factor;
-  Eigen::SparseMatrix<double> Afc;  // free × constrained (hard mode)
-  std::vector<Index> free_list;     // free unknown -> dof
-  std::vector<Index> cons_list;     // constrained column -> dof
-  std::vector<Index> penalised;     // soft mode: handle dofs
-  double kappa = 0.0;
-  std::vector<Complex> b, x;
+  LinearSolveStats linear;
 };
 
 class IgarashiSolver {
@@ -64,7 +52,7 @@ private:
   double soft_weight_ = 0.0;
   std::vector<Complex> shape1_;
   bool step1_valid_ = false, step2_valid_ = false;
-  ReducedSystem step1_, step2_;
+  ConstrainedQuadratic step1_, step2_;
   int factorizations_ = 0;
 };
 

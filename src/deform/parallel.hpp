@@ -9,8 +9,7 @@ namespace rigidsweep::detail {
 
 inline constexpr std::size_t parallel_chunk = 4096;
 /// Fewer chunks than this run on the calling thread: waking (and then spinning) OpenMP's workers
-/// cost more than they saved on small meshes, e.g. 3.3 against 2.4 ms per arap iteration at 10k
-/// vertices on this 2-thread machine (docs/DEFORM.md).
+/// cost more than they saved on small meshes (docs/DEFORM.md, docs/BENCHMARKS.md).
 inline constexpr std::size_t parallel_min_chunks = 8;
 
 /// f(lo, hi) for consecutive ranges [lo, hi) covering [0, n), possibly concurrently.
