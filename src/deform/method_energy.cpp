@@ -9,12 +9,29 @@
 namespace rigidsweep::detail {
 namespace {
 
-/// E_SIIV + ω E_EL: what both forms share (the terms, ω, one elastic map per element).
+/// E_SIIV + ω E_EL. The elastic part is the same in both forms; the SIIV part (its matrix, its
+/// local step, its share of the right-hand side) is the form's.
 class Paper : public MethodEnergy {
 public:
-  Paper(EnergyTerms& t, double omega) : MethodEnergy(t), omega_(omega) {}
-  bool uses_siiv() const override { return true; }
-  bool iterative() const override { return true; }
+  Paper(EnergyTerms& t, double omega, std::string_view name, bool local_global)
+      : MethodEnergy(t, {.name = name,
+                         .real_system = local_global,
+                         .uses_siiv = true,
+                         .iterative = true,
+                         .direct_formulation = !local_global}),
+        omega_(omega) {}
+  void assemble(HermitianAccumulator& acc) const final {
+    add_siiv(acc);
+    t_.elastic.add_laplacian(acc, omega_);
+  }
+  double local_step(std::span<const Complex> z) final {
+    return siiv_step(z) + omega_ * t_.elastic.fit_maps(z, L_);
+  }
+  void rhs(std::span<Complex> rhs) const final {
+    std::fill(rhs.begin(), rhs.end(), Complex(0.0));
+    add_siiv_rhs(rhs);
+    t_.elastic.add_rhs(L_, rhs, omega_);
+  }
   void set_similarities(const SimilarityField& field) override {
     L_.resize(t_.mesh->faces.size());
     parallel_ranges(L_.size(), [&](std::size_t lo, std::size_t hi) {
@@ -26,6 +43,12 @@ public:
   }
 
 protected:
+  virtual void add_siiv(HermitianAccumulator& acc) const = 0;
+  /// The SIIV energy at z, after fitting the form's local variables.
+  virtual double siiv_step(std::span<const Complex> z) = 0;
+  virtual void add_siiv_rhs(std::span<Complex>) const {}
+
+private:
   double omega_;
   HugeVector<Eigen::Matrix2d> L_;  // per element
 };
@@ -33,41 +56,17 @@ protected:
 /// The complex-Hermitian direct form: only the elastic maps iterate.
 class PaperDirect final : public Paper {
 public:
-  using Paper::Paper;
-  std::string_view name() const override { return "paper direct"; }
-  bool real_system() const override { return false; }
-  void assemble(HermitianAccumulator& acc) const override {
-    t_.siiv.add_direct(acc, 1.0);
-    t_.elastic.add_laplacian(acc, omega_);
-  }
-  double local_step(std::span<const Complex> z) override {
-    return t_.siiv.energy(z) + omega_ * t_.elastic.fit_maps(z, L_);
-  }
-  void rhs(std::span<Complex> rhs) const override {
-    std::fill(rhs.begin(), rhs.end(), Complex(0.0));
-    t_.elastic.add_rhs(L_, rhs, omega_);
-  }
+  PaperDirect(EnergyTerms& t, double omega) : Paper(t, omega, "paper direct", false) {}
+
+private:
+  void add_siiv(HermitianAccumulator& acc) const override { t_.siiv.add_direct(acc, 1.0); }
+  double siiv_step(std::span<const Complex> z) override { return t_.siiv.energy(z); }
 };
 
 /// The local/global form: one similarity per SIIV corner too, and a real Laplacian.
 class PaperLocalGlobal final : public Paper {
 public:
-  using Paper::Paper;
-  std::string_view name() const override { return "paper local/global"; }
-  bool real_system() const override { return true; }
-  bool direct_formulation() const override { return false; }
-  void assemble(HermitianAccumulator& acc) const override {
-    t_.siiv.add_local_global(acc, 1.0);
-    t_.elastic.add_laplacian(acc, omega_);
-  }
-  double local_step(std::span<const Complex> z) override {
-    return t_.siiv.fit_similarities(z, S_) + omega_ * t_.elastic.fit_maps(z, L_);
-  }
-  void rhs(std::span<Complex> rhs) const override {
-    std::fill(rhs.begin(), rhs.end(), Complex(0.0));
-    t_.siiv.add_local_global_rhs(S_, rhs, 1.0);
-    t_.elastic.add_rhs(L_, rhs, omega_);
-  }
+  PaperLocalGlobal(EnergyTerms& t, double omega) : Paper(t, omega, "paper local/global", true) {}
   void set_similarities(const SimilarityField& field) override {
     Paper::set_similarities(field);
     S_.resize(t_.siiv.size());
@@ -77,16 +76,18 @@ public:
   }
 
 private:
+  void add_siiv(HermitianAccumulator& acc) const override { t_.siiv.add_local_global(acc, 1.0); }
+  double siiv_step(std::span<const Complex> z) override { return t_.siiv.fit_similarities(z, S_); }
+  void add_siiv_rhs(std::span<Complex> rhs) const override { t_.siiv.add_local_global_rhs(S_, rhs, 1.0); }
+
   HugeVector<Complex> S_;  // per SIIV corner
 };
 
 /// E_SIIV alone: one complex solve.
 class Siiv final : public MethodEnergy {
 public:
-  using MethodEnergy::MethodEnergy;
-  std::string_view name() const override { return "siiv"; }
-  bool real_system() const override { return false; }
-  bool uses_siiv() const override { return true; }
+  explicit Siiv(EnergyTerms& t)
+      : MethodEnergy(t, {.name = "siiv", .real_system = false, .uses_siiv = true}) {}
   void assemble(HermitianAccumulator& acc) const override { t_.siiv.add_direct(acc, 1.0); }
   double local_step(std::span<const Complex> z) override { return t_.siiv.energy(z); }
 };
@@ -94,10 +95,7 @@ public:
 /// E_EL with rotations: classic local/global ARAP, the rotations kept as unit complex numbers.
 class Arap final : public MethodEnergy {
 public:
-  using MethodEnergy::MethodEnergy;
-  std::string_view name() const override { return "arap"; }
-  bool real_system() const override { return true; }
-  bool iterative() const override { return true; }
+  explicit Arap(EnergyTerms& t) : MethodEnergy(t, {.name = "arap", .iterative = true}) {}
   void assemble(HermitianAccumulator& acc) const override { t_.elastic.add_laplacian(acc, 1.0); }
   double local_step(std::span<const Complex> z) override { return t_.elastic.fit_rotations(z, R_); }
   void rhs(std::span<Complex> rhs) const override {
@@ -118,9 +116,7 @@ private:
 /// The uniform (Tutte) Laplacian of the edges: one real solve, no energy reported.
 class Laplace final : public MethodEnergy {
 public:
-  using MethodEnergy::MethodEnergy;
-  std::string_view name() const override { return "laplace"; }
-  bool real_system() const override { return true; }
+  explicit Laplace(EnergyTerms& t) : MethodEnergy(t, {.name = "laplace"}) {}
   void assemble(HermitianAccumulator& acc) const override {
     std::vector<std::pair<Index, Index>> edges;
     for (const Face& f : t_.mesh->faces)

@@ -29,19 +29,28 @@ struct SimilarityField {
   std::function<Complex(std::size_t)> element, corner;
 };
 
+/// What the machinery around an energy needs to know of it.
+struct EnergyTraits {
+  std::string_view name;
+  /// Real: x and y solved apart with one real factor; else one complex-Hermitian system.
+  bool real_system = true;
+  bool uses_siiv = false;
+  /// Local steps alternate with global solves; else one solve gives the minimiser.
+  bool iterative = false;
+  /// False for the local/global form of the paper's energy.
+  bool direct_formulation = true;
+};
+
 class MethodEnergy {
 public:
   /// \pre `terms` outlives the energy
-  explicit MethodEnergy(EnergyTerms& terms) : t_(terms) {}
+  MethodEnergy(EnergyTerms& terms, EnergyTraits traits) : t_(terms), traits_(traits) {}
   virtual ~MethodEnergy() = default;
-  virtual std::string_view name() const = 0;
-  /// Real: x and y solved apart with one real factor; else one complex-Hermitian system.
-  virtual bool real_system() const = 0;
-  virtual bool uses_siiv() const { return false; }
-  /// Local steps alternate with global solves; else one solve gives the minimiser.
-  virtual bool iterative() const { return false; }
-  /// False for the local/global form of the paper's energy.
-  virtual bool direct_formulation() const { return true; }
+  std::string_view name() const noexcept { return traits_.name; }
+  bool real_system() const noexcept { return traits_.real_system; }
+  bool uses_siiv() const noexcept { return traits_.uses_siiv; }
+  bool iterative() const noexcept { return traits_.iterative; }
+  bool direct_formulation() const noexcept { return traits_.direct_formulation; }
   /// Adds the quadric's matrix.
   virtual void assemble(HermitianAccumulator& acc) const = 0;
   /// Fits the local variables at z and returns the energy at z (constraint penalties excluded).
@@ -53,6 +62,9 @@ public:
 
 protected:
   EnergyTerms& t_;
+
+private:
+  EnergyTraits traits_;
 };
 
 /// The energy of `method` (paper, siiv, arap or laplace) in `formulation` (direct or
