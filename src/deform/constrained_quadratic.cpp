@@ -14,12 +14,13 @@ namespace rigidsweep::detail {
 using util::sz;
 
 template <class Scalar>
-Eigen::SparseMatrix<Scalar> ConstrainedQuadratic::free_block(const LowerTriangle& A) const {
+Eigen::SparseMatrix<Scalar> ConstrainedQuadratic::free_block(const LowerTriangle& A,
+                                                             std::span<const Index> free_index) const {
   // Free unknowns keep their order, so the lower triangle stays lower.
   const auto nf = static_cast<Index>(free_list_.size());
   Eigen::SparseMatrix<Scalar> M(nf, nf);
   std::size_t nnz = 0;
-  for (int r : A.inner) nnz += free_index_[sz(r)] >= 0 ? 1 : 0;
+  for (int r : A.inner) nnz += free_index[sz(r)] >= 0 ? 1 : 0;
   M.resizeNonZeros(static_cast<Eigen::Index>(nnz));
   int* mo = M.outerIndexPtr();
   int* mi = M.innerIndexPtr();
@@ -27,9 +28,9 @@ Eigen::SparseMatrix<Scalar> ConstrainedQuadratic::free_block(const LowerTriangle
   std::size_t at = 0;
   mo[0] = 0;
   for (Index c = 0, fc = 0; c < n_; ++c) {
-    if (free_index_[sz(c)] < 0) continue;
+    if (free_index[sz(c)] < 0) continue;
     for (int k = A.outer[sz(c)]; k < A.outer[sz(c) + 1]; ++k) {
-      const Index fr = free_index_[sz(A.inner[sz(k)])];
+      const Index fr = free_index[sz(A.inner[sz(k)])];
       if (fr < 0) continue;
       mi[at] = static_cast<int>(fr);
       if constexpr (std::is_same_v<Scalar, double>)
@@ -41,7 +42,7 @@ Eigen::SparseMatrix<Scalar> ConstrainedQuadratic::free_block(const LowerTriangle
     mo[++fc] = static_cast<int>(at);
   }
   if (!hard_)
-    for (Index v : fixed_) mv[mo[free_index_[sz(v)]]] += kappa_;  // the diagonal comes first
+    for (Index v : fixed_) mv[mo[free_index[sz(v)]]] += kappa_;  // the diagonal comes first
   return M;
 }
 
@@ -59,7 +60,7 @@ bool ConstrainedQuadratic::precompute(const LowerTriangle& A, bool real, std::sp
   std::vector<Index> value_of(sz(n_), -1), cons_index(sz(n_), -1);
   if (hard_)
     for (std::size_t i = 0; i < fixed_.size(); ++i) value_of[sz(fixed_[i])] = static_cast<Index>(i);
-  free_index_.assign(sz(n_), -1);
+  std::vector<Index> free_index(sz(n_), -1);
   free_list_.clear();
   constrained_value_.clear();
   for (Index v = 0; v < n_; ++v) {
@@ -67,7 +68,7 @@ bool ConstrainedQuadratic::precompute(const LowerTriangle& A, bool real, std::sp
       cons_index[sz(v)] = static_cast<Index>(constrained_value_.size());
       constrained_value_.push_back(value_of[sz(v)]);
     } else {
-      free_index_[sz(v)] = static_cast<Index>(free_list_.size());
+      free_index[sz(v)] = static_cast<Index>(free_list_.size());
       free_list_.push_back(v);
     }
   }
@@ -79,10 +80,10 @@ bool ConstrainedQuadratic::precompute(const LowerTriangle& A, bool real, std::sp
     for (Index c = 0; c < n_; ++c) {
       for (int k = A.outer[sz(c)]; k < A.outer[sz(c) + 1]; ++k) {
         const Index r = A.inner[sz(k)];
-        if (free_index_[sz(r)] >= 0 && cons_index[sz(c)] >= 0)
-          fc.emplace_back(free_index_[sz(r)], cons_index[sz(c)], A.values[sz(k)]);
-        else if (free_index_[sz(c)] >= 0 && cons_index[sz(r)] >= 0)
-          fc.emplace_back(free_index_[sz(c)], cons_index[sz(r)], std::conj(A.values[sz(k)]));
+        if (free_index[sz(r)] >= 0 && cons_index[sz(c)] >= 0)
+          fc.emplace_back(free_index[sz(r)], cons_index[sz(c)], A.values[sz(k)]);
+        else if (free_index[sz(c)] >= 0 && cons_index[sz(r)] >= 0)
+          fc.emplace_back(free_index[sz(c)], cons_index[sz(r)], std::conj(A.values[sz(k)]));
       }
     }
   }
@@ -92,9 +93,9 @@ bool ConstrainedQuadratic::precompute(const LowerTriangle& A, bool real, std::sp
   x_.assign(sz(nf), 0.0);
   if (nf == 0) return false;
   if (real_)
-    factor_.factorize(free_block<double>(A));
+    factor_.factorize(free_block<double>(A, free_index));
   else
-    factor_.factorize(free_block<Complex>(A));
+    factor_.factorize(free_block<Complex>(A, free_index));
   return true;
 }
 

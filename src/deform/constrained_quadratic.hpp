@@ -56,7 +56,7 @@ public:
 
 private:
   template <class Scalar>
-  Eigen::SparseMatrix<Scalar> free_block(const LowerTriangle& A) const;
+  Eigen::SparseMatrix<Scalar> free_block(const LowerTriangle& A, std::span<const Index> free_index) const;
 
   Index n_ = 0;
   bool real_ = false;
@@ -66,7 +66,6 @@ private:
   Eigen::SparseMatrix<Complex> afc_;      // free × constrained (hard mode)
   std::vector<Index> fixed_;              // as given to precompute()
   std::vector<Index> free_list_;          // free unknown -> unknown
-  std::vector<Index> free_index_;         // unknown -> free unknown, or −1
   std::vector<Index> constrained_value_;  // constrained column -> index into p (hard mode)
   HugeVector<Complex> b_, x_;             // reduced workspaces
 };
