@@ -1,7 +1,7 @@
 #pragma once
 // OpenBLAS's thread count held for a scope (looked up at run time: any other BLAS, or none, is
 // left alone). CHOLMOD's supernodal kernels call BLAS on small blocks; OpenBLAS threads spinning
-// next to the deformer's own OpenMP threads doubled run times on 2 cores (docs/BENCHMARKS.md).
+// next to the deformer's own OpenMP threads slowed whole runs (measured in docs/BENCHMARKS.md).
 // Internal to src/deform.
 #include <dlfcn.h>
 

@@ -2,8 +2,7 @@
 // Transparent huge pages for the large, long-lived buffers of a solve. On this kind of machine
 // (a VM, THP in "madvise" mode) every 4 KiB page touched for the first time costs a trap into the
 // hypervisor, and the factor's and the solve's random reads miss the TLB: asking for 2 MiB pages
-// cut the 100k arap bend from 0.80 to 0.44–0.64 s and the 1M one from 14.4 to 10.9 s
-// (docs/DEFORM.md, "Huge pages"). Only a hint: where the kernel has no huge page to give, or is
+// shortens whole solves (measured in docs/BENCHMARKS.md; docs/DEFORM.md, "Huge pages"). Only a hint: where the kernel has no huge page to give, or is
 // not Linux, memory is what malloc gives. Internal to src/deform.
 #include <cstddef>
 #include <cstdlib>
