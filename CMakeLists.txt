@@ -28,7 +28,15 @@ find_package(CLI11 CONFIG QUIET)
 find_package(Cholmod REQUIRED)
 find_package(Threads REQUIRED)
 
-add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+# Warnings for the project's own code. Third-party headers (Eigen, fmt, CLI11, httplib, pybind11,
+# GoogleTest, CHOLMOD) come from imported targets or /usr/include, i.e. as system headers, so these
+# flags do not reach them. CI (scripts/test with CI set) turns RIGIDSWEEP_WERROR on.
+option(RIGIDSWEEP_WERROR "Treat compiler warnings in the project's own code as errors" OFF)
+set(RIGIDSWEEP_WARNINGS -Wall -Wextra -Wshadow -Wpedantic)
+if(RIGIDSWEEP_WERROR)
+  list(APPEND RIGIDSWEEP_WARNINGS -Werror)
+endif()
+add_compile_options("$<$<COMPILE_LANGUAGE:CXX>:${RIGIDSWEEP_WARNINGS}>")
 
 # Small private helpers every floor shares (src/util/, header only, not installed).
 add_library(rigidsweep_util INTERFACE)
