@@ -63,7 +63,7 @@ TEST_P(MshPlanar, HexRoundTripKeepsGroupsAndElementData) {
 INSTANTIATE_TEST_SUITE_P(Versions, MshPlanar,
                          ::testing::Values(MshVariant{41, false}, MshVariant{41, true}, MshVariant{22, false},
                                            MshVariant{22, true}),
-                         [](const auto& info) { return "v" + info.param.label(); });
+                         [](const auto& test) { return "v" + test.param.label(); });
 
 TEST(Msh, AllFourEncodingsDescribeTheSameMesh) {
   const fs::path d = temp_dir("msh_same");
