@@ -96,9 +96,9 @@ TEST(Correspondence, DiskToSquareUsesTheDiagonalNodesAndKeepsOrientation) {
   for (std::size_t i = 0; i < n; ++i) {
     const double a0 = std::atan2(c.boundary_targets[i].y(), c.boundary_targets[i].x());
     const double a1 = std::atan2(c.boundary_targets[(i + 1) % n].y(), c.boundary_targets[(i + 1) % n].x());
-    double d = a1 - a0;
-    if (d < -3.14159265358979) d += 2 * 3.14159265358979;
-    EXPECT_GT(d, 0.0);
+    double step = a1 - a0;
+    if (step < -3.14159265358979) step += 2 * 3.14159265358979;
+    EXPECT_GT(step, 0.0);
   }
 }
 
