@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
 #include "util/stopwatch.hpp"
 
 // Set by apps/CMakeLists.txt from the project version; the fallback is for builds outside it.

@@ -2,17 +2,17 @@
 // Verdict quality metrics of a hex mesh or of a planar tri/quad mesh, as a table on stdout and
 // optionally as JSON.
 #include <fmt/format.h>
-#include <rigidsweep/config/quality_json.hpp>
-#include <rigidsweep/error.hpp>
-#include <rigidsweep/io/mesh_io.hpp>
-#include <rigidsweep/quality/face_quality.hpp>
-#include <rigidsweep/quality/hex_quality.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <rigidsweep/config/quality_json.hpp>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/io/mesh_io.hpp>
+#include <rigidsweep/quality/face_quality.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
 #include <string>
 
 #include "cli_common.hpp"

@@ -3,7 +3,6 @@
 // callback throws the library's typed exceptions (or CliError); main() turns them into a message
 // on stderr and an exit code (docs/EXIT_CODES.md).
 #include <CLI/CLI.hpp>
-
 #include <stdexcept>
 #include <string>
 

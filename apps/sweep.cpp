@@ -230,7 +230,8 @@ void add_sweep_command(CLI::App& app) {
   sub->add_option("--report", args->report, "Write a JSON report (corners, stages, quality, times)")
       ->type_name("FILE");
   const auto group = "Overrides of the spec";
-  sub->add_option("--projection", args->projection, "paper | arap | affine | laplace | siiv | igarashi")->group(group);
+  sub->add_option("--projection", args->projection, "paper | arap | affine | laplace | siiv | igarashi")
+      ->group(group);
   sub->add_option("--layers-method", args->layers_method, "auto | linear | affine_blend | deform")
       ->group(group);
   sub->add_option("--layers", args->layers, "Number of layers (uniform)")->group(group);

@@ -25,6 +25,7 @@
 #include <rigidsweep/sweep/sweeper.hpp>
 #include <string>
 #include <vector>
+
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
 
@@ -33,8 +34,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using util::sz;
 using util::now_seconds;
+using util::sz;
 
 Vec2 rotate(const Vec2& p, double deg, const Vec2& c) {
   const double a = deg * std::numbers::pi / 180.0;

@@ -6,17 +6,18 @@
 //
 //   bench_factor_kinds [VERTICES ...]      (default 100000 300000 1000000)
 #include <fmt/format.h>
-#include <rigidsweep/deform/factor.hpp>
-#include <rigidsweep/mesh/generators.hpp>
-#include <rigidsweep/mesh/triangulate.hpp>
 
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <rigidsweep/deform/factor.hpp>
+#include <rigidsweep/mesh/generators.hpp>
+#include <rigidsweep/mesh/triangulate.hpp>
 #include <string>
 #include <vector>
+
 #include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
@@ -31,7 +32,8 @@ using util::seconds_since;
 /// the bend; complex: Hermitian edge values.
 template <class Scalar>
 Eigen::SparseMatrix<Scalar> grid_matrix(long vertices) {
-  const auto ny = static_cast<Index>(std::max(1.0, std::round((std::sqrt(4.0 * static_cast<double>(vertices)) - 1.0) / 4.0)));
+  const auto ny = static_cast<Index>(
+      std::max(1.0, std::round((std::sqrt(4.0 * static_cast<double>(vertices)) - 1.0) / 4.0)));
   const PolyMesh2 m = split_quads(make_grid(4 * ny, ny, Vec2(0, 0), Vec2(4, 1)), DiagonalRule::alternate);
   // The bar's two ends are the handles of the bend: eliminated, as in the deformer's systems
   // (AMD's fill moves by 45 % between the strip with and without its end columns).
@@ -104,23 +106,29 @@ int main(int argc, char** argv) {
     char* end = nullptr;
     const long v = std::strtol(argv[i], &end, 10);
     if (!end || *end != '\0' || v < 100) {
-      fmt::print(stderr, "bench_factor_kinds: '{}' is not a vertex count (≥ 100)\nusage: bench_factor_kinds [VERTICES ...]\n",
+      fmt::print(stderr,
+                 "bench_factor_kinds: '{}' is not a vertex count (≥ 100)\nusage: bench_factor_kinds "
+                 "[VERTICES ...]\n",
                  argv[i]);
       return 1;
     }
     sizes.push_back(v);
   }
   if (sizes.empty()) sizes = {100000, 300000, 1000000};
-  fmt::print("| vertices | matrix | kind | supernodal | entries of L | factor s | solve ms (median of 5) | factor + 25 solves s |\n");
+  fmt::print(
+      "| vertices | matrix | kind | supernodal | entries of L | factor s | solve ms (median of 5) | factor + "
+      "25 solves s |\n");
   fmt::print("|---|---|---|---|---|---|---|---|\n");
   for (long n : sizes) {
     const auto real = grid_matrix<double>(n);
     const auto cplx = grid_matrix<Complex>(n);
     for (FactorKind kind : {FactorKind::simplicial, FactorKind::supernodal, FactorKind::automatic}) {
-      const char* name = kind == FactorKind::simplicial ? "simplicial" : kind == FactorKind::supernodal ? "supernodal" : "automatic";
+      const char* name = kind == FactorKind::simplicial   ? "simplicial"
+                         : kind == FactorKind::supernodal ? "supernodal"
+                                                          : "automatic";
       const Row r = measure(real, kind);
-      fmt::print("| {} | real, 2 rhs | {} | {} | {:.3g} | {:.3f} | {:.2f} | {:.2f} |\n", real.rows(), name, r.super ? "yes" : "no",
-                 r.lnz, r.factor_s, r.solve_ms, r.factor_s + 25e-3 * r.solve_ms);
+      fmt::print("| {} | real, 2 rhs | {} | {} | {:.3g} | {:.3f} | {:.2f} | {:.2f} |\n", real.rows(), name,
+                 r.super ? "yes" : "no", r.lnz, r.factor_s, r.solve_ms, r.factor_s + 25e-3 * r.solve_ms);
       const Row c = measure(cplx, kind);
       fmt::print("| {} | complex, 1 rhs | {} | {} | {:.3g} | {:.3f} | {:.2f} | {:.2f} |\n", cplx.rows(), name,
                  c.super ? "yes" : "no", c.lnz, c.factor_s, c.solve_ms, c.factor_s + 25e-3 * c.solve_ms);

@@ -35,6 +35,7 @@
 
 #include "bar_case.hpp"
 #include "util/index.hpp"
+#include "util/peak_memory.hpp"
 #include "util/stopwatch.hpp"
 
 using namespace rigidsweep;
@@ -69,8 +70,8 @@ struct Figures {
   int checked = 0;         ///< CGAL: deform(k, 0) on a fresh object compared with deform(100, 1e-6)
   double check_diff = nan;
   double check_seconds = nan;
-  long free_vertices = 0;  ///< bare-solve run: unknowns of the Laplacian
-  double peak_mib = nan;   ///< filled in by the parent (ru_maxrss of the child)
+  long free_vertices = 0;     ///< bare-solve run: unknowns of the Laplacian
+  double peak_mib = nan;      ///< filled in by the parent (ru_maxrss of the child)
   double own_peak_mib = nan;  ///< the child's peak before extra work it did after its run
   double same_factor = nan;   ///< arap's child: the bare factorisation, done after its deform()
   double same_solve = nan;    ///< arap's child: the bare solve (median of 9), after its deform()
@@ -184,7 +185,9 @@ Figures run_rigidsweep(Method method, const fs::path& in, const fs::path& out,
   r.whole = seconds_since(t_job);
   // The arap system is always the real cotangent Laplacian; direct/local-global is the paper's choice.
   set_text(r.form, sizeof r.form,
-           method == Method::arap ? "cot-Laplacian" : d.direct_formulation ? "direct" : "local-global");
+           method == Method::arap ? "cot-Laplacian"
+           : d.direct_formulation ? "direct"
+                                  : "local-global");
   set_text(r.stop, sizeof r.stop,
            d.stop_reason == StopReason::small_decrease   ? "energy"
            : d.stop_reason == StopReason::max_iterations ? "max-iter"
@@ -522,9 +525,7 @@ int main(int argc, char** argv) {
     // in the same process and memory state: the floor the iteration is compared with.
     const Figures arap = in_child([&] {
       Figures r = run_rigidsweep(Method::arap, in, out);
-      rusage u{};
-      getrusage(RUSAGE_SELF, &u);
-      r.own_peak_mib = static_cast<double>(u.ru_maxrss) / 1024.0;
+      r.own_peak_mib = util::peak_rss_mib();
       const Figures b = run_bare_solve(n);
       r.same_factor = b.factor;
       r.same_solve = b.solve;
@@ -536,7 +537,8 @@ int main(int argc, char** argv) {
     const Figures paper = in_child([&] { return run_rigidsweep(Method::paper, in, out); });
     print_row(counts[0], "rigidsweep paper", paper);
     // The paper's method from arap's start (docs/DEFORM.md, "Initial guess"): its own factor only.
-    const Figures guided = in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
+    const Figures guided =
+        in_child([&] { return run_rigidsweep(Method::paper, in, out, InitialGuess::guided); });
     print_row(counts[0], "rigidsweep paper, guided", guided);
     Figures orig, sre;
     if (with_cgal) {
@@ -555,13 +557,16 @@ int main(int argc, char** argv) {
     else
       fmt::print("  bare solve FAILED: {}\n", bare.error);
     if (arap.ok && std::isfinite(arap.same_solve))
-      fmt::print("  bare solve in arap's process, after its deform(): factor {:.3f} s, solve {:.2f} ms (median of 9)\n",
-                 arap.same_factor, 1e3 * arap.same_solve);
+      fmt::print(
+          "  bare solve in arap's process, after its deform(): factor {:.3f} s, solve {:.2f} ms (median of "
+          "9)\n",
+          arap.same_factor, 1e3 * arap.same_solve);
     if (paper.ok && arap.ok && bare.ok)
       fmt::print(
           "  rigidsweep per iteration / bare solve: paper {:.2f}, paper guided {:.2f}, arap {:.2f} "
           "(arap / the bare solve in its own process: {:.2f})\n",
-          paper.iter / bare.solve, guided.iter / bare.solve, arap.iter / bare.solve, arap.iter / arap.same_solve);
+          paper.iter / bare.solve, guided.iter / bare.solve, arap.iter / bare.solve,
+          arap.iter / arap.same_solve);
     if (with_cgal) {
       fmt::print("  ratios CGAL / rigidsweep:\n");
       print_ratio("ORIGINAL_ARAP", orig, "paper", paper);

@@ -75,7 +75,7 @@ rigidsweep::DeformOptions make_options(Bytes& b) {
   o.anderson = (flags & 32) != 0;
   o.anderson_depth = 1 + b.u8() % 8;
   o.omega = std::pow(10.0, (static_cast<int>(b.u8()) - 128) / 32.0);       // 1e-4 .. 1e4
-  o.soft_weight = std::pow(10.0, (static_cast<int>(b.u8()) - 64) / 16.0);   // 1e-4 .. 1e12
+  o.soft_weight = std::pow(10.0, (static_cast<int>(b.u8()) - 64) / 16.0);  // 1e-4 .. 1e12
   o.max_iterations = 1 + b.u8() % 16;
   return o;
 }
@@ -91,18 +91,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<Handle> handles(b.u8() % 8);
   for (Handle& h : handles) {
     h.vertex = b.u8();
-    const Vec2 rest = h.vertex < mesh.n_vertices() ? mesh.points[static_cast<std::size_t>(h.vertex)] : Vec2::Zero();
+    const Vec2 rest =
+        h.vertex < mesh.n_vertices() ? mesh.points[static_cast<std::size_t>(h.vertex)] : Vec2::Zero();
     h.position = rest + scale * Vec2(b.s8() / 16.0, b.s8() / 16.0);
   }
   fuzz::expect_clean([&] {
     validate_mesh(mesh);
     const DeformResult r = deform(mesh, handles, options);
-    fuzz::fuzz_require(r.positions.size() == mesh.points.size(), "deform() returned the wrong number of positions");
+    fuzz::fuzz_require(r.positions.size() == mesh.points.size(),
+                       "deform() returned the wrong number of positions");
     for (const Vec2& p : r.positions) {
       fuzz::fuzz_require(p.allFinite(), "deform() returned a non-finite position without an error");
     }
-    fuzz::fuzz_require(r.inverted_count >= 0 && r.inverted_elements.size() <= static_cast<std::size_t>(r.inverted_count),
-                       "deform() counted fewer inverted elements than it listed");
+    fuzz::fuzz_require(
+        r.inverted_count >= 0 && r.inverted_elements.size() <= static_cast<std::size_t>(r.inverted_count),
+        "deform() counted fewer inverted elements than it listed");
     for (Index e : r.inverted_elements) {
       fuzz::fuzz_require(e >= 0 && e < mesh.n_faces(), "deform() listed an inverted element out of range");
     }

@@ -30,7 +30,8 @@ inline void check_hex(const HexMesh& m) {
     for (const Quad& q : g.quads) {
       for (Index v : q) fuzz_require(v >= 0 && v < n, "a reader returned a group quad out of range");
     }
-    for (Index h : g.hex) fuzz_require(h >= -1 && h < m.n_hexes(), "a reader returned a group hex out of range");
+    for (Index h : g.hex)
+      fuzz_require(h >= -1 && h < m.n_hexes(), "a reader returned a group hex out of range");
   }
 }
 

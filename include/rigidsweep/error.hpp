@@ -31,7 +31,8 @@ class ParseError : public InvalidInputError {
 public:
   ParseError(std::string file, std::int64_t line, const std::string& what)
       : InvalidInputError(line > 0 ? file + ":" + std::to_string(line) + ": " + what : file + ": " + what),
-        file_(std::move(file)), line_(line) {}
+        file_(std::move(file)),
+        line_(line) {}
   const std::string& file() const noexcept { return file_; }
   std::int64_t line() const noexcept { return line_; }
 

@@ -1,8 +1,6 @@
-#include <rigidsweep/config/quality_json.hpp>
-
-#include <rigidsweep/io/atomic_file.hpp>
-
 #include <cmath>
+#include <rigidsweep/config/quality_json.hpp>
+#include <rigidsweep/io/atomic_file.hpp>
 
 #include "quality_json_detail.hpp"
 

@@ -1,9 +1,8 @@
 #pragma once
 // Private to src/config: the quality report as a JSON value, for embedding in other reports (the
 // sweep report carries one per stage).
-#include <rigidsweep/quality/report.hpp>
-
 #include <nlohmann/json.hpp>
+#include <rigidsweep/quality/report.hpp>
 
 namespace rigidsweep::config_detail {
 

@@ -1,7 +1,6 @@
-#include <rigidsweep/deform/affine_fit.hpp>
-
 #include <Eigen/LU>
 #include <cmath>
+#include <rigidsweep/deform/affine_fit.hpp>
 
 namespace rigidsweep {
 namespace {

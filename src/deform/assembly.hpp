@@ -3,10 +3,8 @@
 // couples vertices of one face, so the lower triangle of "all vertex pairs that share a face" holds
 // every system. Adding into it replaces millions of triplets (and their sort) by a few slot lookups
 // per entry. Internal to src/deform.
-#include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <rigidsweep/deform/factor.hpp>
-
+#include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <vector>
 
 #include "huge_pages.hpp"

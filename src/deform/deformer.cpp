@@ -32,14 +32,10 @@ using Clock = std::chrono::steady_clock;
 // Vertex-sized vectors of a solve, on huge pages when large (huge_pages.hpp).
 using CVec = detail::HugeVector<Complex>;
 
+using detail::to_c;
+using detail::to_v;
 using util::seconds_since;
 using util::sz;
-Complex to_c(const Vec2& p) {
-  return {p.x(), p.y()};
-}
-Vec2 to_v(Complex z) {
-  return {z.real(), z.imag()};
-}
 
 CVec as_complex(std::span<const Vec2> p) {
   CVec out(p.size());

@@ -1,18 +1,19 @@
 #include "elastic.hpp"
 
-#include "complex_math.hpp"
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
+#include "complex_math.hpp"
 #include "parallel.hpp"
 #include "util/index.hpp"
 
 namespace rigidsweep::detail {
 namespace {
 using util::sz;
-Eigen::Vector2d vec(Complex z) { return {z.real(), z.imag()}; }
+Eigen::Vector2d vec(Complex z) {
+  return {z.real(), z.imag()};
+}
 
 /// Minimises (s − a)² + (d/s − b)² over s > 0: the root in (0, ∞) of s⁴ − a s³ + b d s − d²,
 /// bracketed (negative at 0) and found by safeguarded Newton from `guess` (if in the bracket).
@@ -26,7 +27,10 @@ double best_stretch(double a, double b, double d, double guess) {
   if (!(s > lo && s < hi)) s = hi;
   for (int it = 0; it < 60; ++it) {
     const double v = h(s);
-    if (v > 0) hi = s; else lo = s;
+    if (v > 0)
+      hi = s;
+    else
+      lo = s;
     double next = s - v / dh(s);
     if (std::abs(next - s) <= 1e-13 * s) return next;  // before the bracket test: next may equal s
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
@@ -59,11 +63,13 @@ void ElasticTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, Elast
     } else {
       const double w = cot ? 0.25 : 1.0;
       for (int a = 0; a < 4; ++a)
-        for (int b = a + 1; b < 4; ++b) pairs_.push_back(ElasticPair{f[a], f[b], w, s[sz(f[a])] - s[sz(f[b])]});
+        for (int b = a + 1; b < 4; ++b)
+          pairs_.push_back(ElasticPair{f[a], f[b], w, s[sz(f[a])] - s[sz(f[b])]});
     }
     start_.push_back(pairs_.size());
   }
-  // The right-hand side row of vertex v is Σ_t L_t c_tv, c_tv = Σ_{pairs (v, j) of t} w e − Σ_{pairs (i, v)} w e.
+  // The right-hand side row of vertex v is Σ_t L_t c_tv, c_tv = Σ_{pairs (v, j) of t} w e − Σ_{pairs (i, v)}
+  // w e.
   const std::size_t nv = static_cast<std::size_t>(mesh.n_vertices());
   gather_start_.assign(nv + 1, 0);
   for (const Face& f : mesh.faces)
@@ -96,10 +102,12 @@ void ElasticTerm::build(const PolyMesh2& mesh, std::span<const Complex> s, Elast
   c_det_sqrt_.resize(m);
   for (std::size_t t = 0; t < m; ++t) {
     Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-    for (std::size_t k = start_[t]; k < start_[t + 1]; ++k) C += pairs_[k].w * vec(pairs_[k].e) * vec(pairs_[k].e).transpose();
+    for (std::size_t k = start_[t]; k < start_[t + 1]; ++k)
+      C += pairs_[k].w * vec(pairs_[k].e) * vec(pairs_[k].e).transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
     const Eigen::Vector2d ev = es.eigenvalues().cwiseMax(1e-300);
-    c_inv_sqrt_[t] = es.eigenvectors() * ev.cwiseSqrt().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    c_inv_sqrt_[t] =
+        es.eigenvectors() * ev.cwiseSqrt().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     c_det_sqrt_[t] = std::sqrt(ev[0] * ev[1]);
   }
 }
@@ -129,7 +137,8 @@ double ElasticTerm::fit_maps(std::span<const Complex> z, HugeVector<Eigen::Matri
       // M = Σ w b aᵀ, C = Σ w a aᵀ: the nearest matrix of determinant sqrt(det C) to
       // M C^{-1/2} shares its (signed) singular vectors.
       Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
-      for (std::size_t k = 0; k < np; ++k) M += pairs_[k0 + k].w * vec(d[k]) * vec(pairs_[k0 + k].e).transpose();
+      for (std::size_t k = 0; k < np; ++k)
+        M += pairs_[k0 + k].w * vec(d[k]) * vec(pairs_[k0 + k].e).transpose();
       // As a map of complex numbers G z = α z + β z̄: signed singular values |α| ± |β|, and the
       // singular frames are the phases of α and β, so the projection only rescales α and β.
       const Eigen::Matrix2d G = M * c_inv_sqrt_[t];

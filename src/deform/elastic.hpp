@@ -4,16 +4,15 @@
 // or the closest area-preserving map (ElasticModel::area, det L_t = 1). Internal to src/deform.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <cstdint>
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/deform/options.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
+#include <span>
+#include <vector>
 
 #include "assembly.hpp"
 #include "huge_pages.hpp"
-
-#include <cstdint>
-#include <span>
-#include <vector>
 
 namespace rigidsweep::detail {
 

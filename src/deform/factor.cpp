@@ -1,9 +1,9 @@
 #include <cholmod.h>
 #include <fmt/format.h>
-#include <rigidsweep/deform/factor.hpp>
-#include <rigidsweep/error.hpp>
 
 #include <cstring>
+#include <rigidsweep/deform/factor.hpp>
+#include <rigidsweep/error.hpp>
 
 #include "blas_threads.hpp"
 #include "huge_pages.hpp"
@@ -38,7 +38,8 @@ struct SparseFactor::Impl {
                                                                  : CHOLMOD_AUTO;
     common.final_ll = 1;
     switch (options.ordering) {
-      case Ordering::automatic: break;
+      case Ordering::automatic:
+        break;
       case Ordering::amd:
         common.nmethods = 1;
         common.method[0].ordering = CHOLMOD_AMD;
@@ -86,9 +87,10 @@ struct SparseFactor::Impl {
     S.packed = 1;
     if (!A.isCompressed()) throw SolverError("internal: the system matrix is not compressed");
 
-    const bool same_pattern = L && complex == is_complex && n == A.rows() && pattern_nnz == A.nonZeros() &&
-                              std::memcmp(pattern_outer.data(), A.outerIndexPtr(), sizeof(int) * (n + 1)) == 0 &&
-                              std::memcmp(pattern_inner.data(), A.innerIndexPtr(), sizeof(int) * A.nonZeros()) == 0;
+    const bool same_pattern =
+        L && complex == is_complex && n == A.rows() && pattern_nnz == A.nonZeros() &&
+        std::memcmp(pattern_outer.data(), A.outerIndexPtr(), sizeof(int) * (n + 1)) == 0 &&
+        std::memcmp(pattern_inner.data(), A.innerIndexPtr(), sizeof(int) * A.nonZeros()) == 0;
     if (!same_pattern) {
       // CHOLMOD's own switch (flops per factor entry ≥ 40) goes supernodal at a few thousand
       // vertices on planar meshes; measured (bench_factor_kinds, docs/BENCHMARKS.md "Factor
@@ -108,12 +110,14 @@ struct SparseFactor::Impl {
     if (common.status == CHOLMOD_NOT_POSDEF || L->minor < L->n) {
       const auto perm = static_cast<const int*>(L->Perm);
       failed = perm ? perm[L->minor] : static_cast<Eigen::Index>(L->minor);
-      throw SolverError(fmt::format("the system matrix is not positive definite: CHOLMOD met a non-positive pivot "
-                                    "at unknown {} (CHOLMOD_NOT_POSDEF, status {})",
-                                    failed, common.status));
+      throw SolverError(
+          fmt::format("the system matrix is not positive definite: CHOLMOD met a non-positive pivot "
+                      "at unknown {} (CHOLMOD_NOT_POSDEF, status {})",
+                      failed, common.status));
     }
     if (common.status < CHOLMOD_OK)
-      throw SolverError(fmt::format("the numeric factorisation failed (CHOLMOD status {}, out of memory?)", common.status));
+      throw SolverError(
+          fmt::format("the numeric factorisation failed (CHOLMOD status {}, out of memory?)", common.status));
   }
 };
 
@@ -122,8 +126,12 @@ SparseFactor::~SparseFactor() = default;
 SparseFactor::SparseFactor(SparseFactor&&) noexcept = default;
 SparseFactor& SparseFactor::operator=(SparseFactor&&) noexcept = default;
 
-void SparseFactor::factorize(const Eigen::SparseMatrix<double>& lower) { impl_->factorize(lower, false); }
-void SparseFactor::factorize(const Eigen::SparseMatrix<Complex>& lower) { impl_->factorize(lower, true); }
+void SparseFactor::factorize(const Eigen::SparseMatrix<double>& lower) {
+  impl_->factorize(lower, false);
+}
+void SparseFactor::factorize(const Eigen::SparseMatrix<Complex>& lower) {
+  impl_->factorize(lower, true);
+}
 
 void SparseFactor::solve(std::span<const Complex> b, std::span<Complex> x) {
   Impl& s = *impl_;
@@ -186,10 +194,20 @@ void SparseFactor::solve(std::span<const double> b, std::span<double> x) {
   std::memcpy(x.data(), s.X->x, sizeof(double) * n);
 }
 
-bool SparseFactor::is_complex() const noexcept { return impl_->complex; }
-bool SparseFactor::is_supernodal() const noexcept { return impl_->L && impl_->L->is_super; }
-Eigen::Index SparseFactor::rows() const noexcept { return impl_->n; }
-double SparseFactor::factor_nonzeros() const noexcept { return impl_->L ? impl_->common.lnz : 0.0; }
-Eigen::Index SparseFactor::failed_column() const noexcept { return impl_->failed; }
+bool SparseFactor::is_complex() const noexcept {
+  return impl_->complex;
+}
+bool SparseFactor::is_supernodal() const noexcept {
+  return impl_->L && impl_->L->is_super;
+}
+Eigen::Index SparseFactor::rows() const noexcept {
+  return impl_->n;
+}
+double SparseFactor::factor_nonzeros() const noexcept {
+  return impl_->L ? impl_->common.lnz : 0.0;
+}
+Eigen::Index SparseFactor::failed_column() const noexcept {
+  return impl_->failed;
+}
 
 }  // namespace rigidsweep

@@ -15,7 +15,9 @@ namespace {
 
 constexpr std::size_t huge_page = std::size_t{2} << 20;
 
-void* suitesparse_malloc(std::size_t bytes) { return huge_malloc(bytes); }
+void* suitesparse_malloc(std::size_t bytes) {
+  return huge_malloc(bytes);
+}
 
 void* suitesparse_calloc(std::size_t count, std::size_t size) {
   if (size != 0 && count > static_cast<std::size_t>(-1) / size) return nullptr;

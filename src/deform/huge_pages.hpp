@@ -2,8 +2,8 @@
 // Transparent huge pages for the large, long-lived buffers of a solve. On this kind of machine
 // (a VM, THP in "madvise" mode) every 4 KiB page touched for the first time costs a trap into the
 // hypervisor, and the factor's and the solve's random reads miss the TLB: asking for 2 MiB pages
-// shortens whole solves (measured in docs/BENCHMARKS.md; docs/DEFORM.md, "Huge pages"). Only a hint: where the kernel has no huge page to give, or is
-// not Linux, memory is what malloc gives. Internal to src/deform.
+// shortens whole solves (measured in docs/BENCHMARKS.md; docs/DEFORM.md, "Huge pages"). Only a hint: where
+// the kernel has no huge page to give, or is not Linux, memory is what malloc gives. Internal to src/deform.
 #include <cstddef>
 #include <cstdlib>
 #include <new>
@@ -40,7 +40,9 @@ struct HugePageAllocator {
   }
   void deallocate(T* p, std::size_t) noexcept { std::free(p); }
   template <class U>
-  bool operator==(const HugePageAllocator<U>&) const noexcept { return true; }
+  bool operator==(const HugePageAllocator<U>&) const noexcept {
+    return true;
+  }
 };
 
 template <class T>

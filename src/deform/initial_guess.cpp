@@ -15,13 +15,6 @@ namespace {
 using util::sz;
 using CVec = HugeVector<Complex>;
 
-Complex to_c(const Vec2& p) {
-  return {p.x(), p.y()};
-}
-Vec2 to_v(Complex z) {
-  return {z.real(), z.imag()};
-}
-
 /// Per component: the similarity taking the handles of shape s closest to their targets.
 std::vector<Affine2> component_similarities(const StartInputs& in, std::span<const Complex> s,
                                             std::span<const Vec2> targets) {

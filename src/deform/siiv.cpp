@@ -1,9 +1,8 @@
 #include "siiv.hpp"
 
-#include "complex_math.hpp"
-
 #include <cmath>
 
+#include "complex_math.hpp"
 #include "parallel.hpp"
 #include "util/index.hpp"
 

@@ -5,20 +5,19 @@
 #include <Eigen/SparseCore>
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
+#include <span>
+#include <vector>
 
 #include "assembly.hpp"
 #include "huge_pages.hpp"
-
-#include <span>
-#include <vector>
 
 namespace rigidsweep::detail {
 
 struct SiivCorner {
   Index v, a, b;
-  Complex c;       ///< (s_b − s_v)/(s_a − s_v)
-  double weight;   ///< w of the direct form
-  Complex ea, eb;  ///< rest edges s_a − s_v, s_b − s_v (for the similarity fit)
+  Complex c;         ///< (s_b − s_v)/(s_a − s_v)
+  double weight;     ///< w of the direct form
+  Complex ea, eb;    ///< rest edges s_a − s_v, s_b − s_v (for the similarity fit)
   double lg_weight;  ///< w (|ea|² + |eb|²)/|ea|²: the local/global weight with the same minimiser
 };
 

@@ -108,7 +108,8 @@ Cursor Cursor::open(const std::filesystem::path& path) {
   // Classic Mac OS line ends would make the whole file one line: say so instead of a misleading
   // message about that line.
   if (c.data().find('\n') == std::string::npos && c.data().find('\r') != std::string::npos)
-    throw ParseError(path.string(), 0, "the lines end in CR only (classic Mac OS); only LF and CR LF line ends are read");
+    throw ParseError(path.string(), 0,
+                     "the lines end in CR only (classic Mac OS); only LF and CR LF line ends are read");
   return c;
 }
 

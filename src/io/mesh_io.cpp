@@ -93,8 +93,8 @@ PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format, const 
     case MeshFormat::vtu:
       return io_detail::read_vtu_poly(std::move(c));
     default:
-      throw InvalidInputError(fmt::format("'{}': {} data cannot be read as a planar mesh", label,
-                                          format_name(format)));
+      throw InvalidInputError(
+          fmt::format("'{}': {} data cannot be read as a planar mesh", label, format_name(format)));
   }
 }
 
@@ -108,8 +108,8 @@ HexMesh read_hex_mesh_from_memory(std::string data, MeshFormat format, const std
     case MeshFormat::vtu:
       return io_detail::read_vtu_hex(std::move(c));
     default:
-      throw InvalidInputError(fmt::format("'{}': {} data cannot be read as a hex mesh", label,
-                                          format_name(format)));
+      throw InvalidInputError(
+          fmt::format("'{}': {} data cannot be read as a hex mesh", label, format_name(format)));
   }
 }
 

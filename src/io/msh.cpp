@@ -1000,7 +1000,9 @@ private:
 
 }  // namespace
 
-PolyMesh2 read_msh_poly(const path& p) { return read_msh_poly(Cursor::open(p)); }
+PolyMesh2 read_msh_poly(const path& p) {
+  return read_msh_poly(Cursor::open(p));
+}
 
 PolyMesh2 read_msh_poly(Cursor c) {
   MshReader r(std::move(c), Want::poly);
@@ -1008,7 +1010,9 @@ PolyMesh2 read_msh_poly(Cursor c) {
   return r.to_poly();
 }
 
-HexMesh read_msh_hex(const path& p) { return read_msh_hex(Cursor::open(p)); }
+HexMesh read_msh_hex(const path& p) {
+  return read_msh_hex(Cursor::open(p));
+}
 
 HexMesh read_msh_hex(Cursor c) {
   MshReader r(std::move(c), Want::hex);

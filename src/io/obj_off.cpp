@@ -41,7 +41,9 @@ double coordinate(Cursor& c, std::int64_t line, std::string_view word, std::size
 
 }  // namespace
 
-PolyMesh2 read_obj(const path& p) { return read_obj(Cursor::open(p)); }
+PolyMesh2 read_obj(const path& p) {
+  return read_obj(Cursor::open(p));
+}
 
 PolyMesh2 read_obj(Cursor c) {
   std::vector<Vec3> x;
@@ -90,9 +92,11 @@ PolyMesh2 read_obj(Cursor c) {
     // but a word that is no OBJ keyword at all (binary bytes, a stray byte-order mark) is garbage,
     // not a statement to skip.
     else if (!std::all_of(kw.begin(), kw.end(), [](char ch) {
-               return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
+               return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+                      ch == '_';
              })) {
-      c.fail(ln, fmt::format("{} is not an OBJ statement (binary data or a stray byte-order mark?)", shown(kw)));
+      c.fail(ln,
+             fmt::format("{} is not an OBJ statement (binary data or a stray byte-order mark?)", shown(kw)));
     }
   }
   if (x.empty()) c.fail(0, "no vertices ('v' lines) in the file");
@@ -100,7 +104,9 @@ PolyMesh2 read_obj(Cursor c) {
   return m;
 }
 
-PolyMesh2 read_off(const path& p) { return read_off(Cursor::open(p)); }
+PolyMesh2 read_off(const path& p) {
+  return read_off(Cursor::open(p));
+}
 
 PolyMesh2 read_off(Cursor c) {
   std::vector<std::string_view> w;
@@ -184,9 +190,10 @@ PolyMesh2 read_off(Cursor c) {
     if (!c.next_line(line)) break;
     split_words(line, w);
     if (!w.empty())
-      c.fail(ln, fmt::format("data after the {} faces the header declares (line {}): the face count is wrong or "
-                             "the file has extra lines",
-                             nf, counts_line));
+      c.fail(ln,
+             fmt::format("data after the {} faces the header declares (line {}): the face count is wrong or "
+                         "the file has extra lines",
+                         nf, counts_line));
   }
   m.points = planar_points(x, lines, {}, c.label());
   return m;

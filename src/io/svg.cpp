@@ -10,7 +10,6 @@
 
 namespace rigidsweep {
 
-
 void write_svg(const std::filesystem::path& path, const PolyMesh2& rest, std::span<const Vec2> deformed,
                std::span<const Index> handle_vertices, std::span<const Index> inverted_faces,
                const SvgOptions& o) {

@@ -636,8 +636,8 @@ public:
         n_points = int_attr(tag, "NumberOfPoints");
         n_cells = int_attr(tag, "NumberOfCells");
         if (n_points < 0 || n_points > kMaxIndex || n_cells < 0 || n_cells > kMaxIndex)
-          fail(tag, fmt::format("NumberOfPoints {} or NumberOfCells {} is out of range [0, {}]", n_points, n_cells,
-                                kMaxIndex));
+          fail(tag, fmt::format("NumberOfPoints {} or NumberOfCells {} is out of range [0, {}]", n_points,
+                                n_cells, kMaxIndex));
       } else if (in_piece && (tag.name == "Points" || tag.name == "Cells" || tag.name == "PointData" ||
                               tag.name == "CellData")) {
         if (!tag.empty) section = tag.name;
@@ -935,7 +935,9 @@ void vtu_array(Out& out, std::string_view name, const char* type, std::size_t n,
 
 }  // namespace
 
-PolyMesh2 read_vtk_poly(const path& p) { return read_vtk_poly(Cursor::open(p)); }
+PolyMesh2 read_vtk_poly(const path& p) {
+  return read_vtk_poly(Cursor::open(p));
+}
 
 PolyMesh2 read_vtk_poly(Cursor c) {
   LegacyReader r(std::move(c));
@@ -943,7 +945,9 @@ PolyMesh2 read_vtk_poly(Cursor c) {
   return poly_from_vtk(r.cursor(), d);
 }
 
-HexMesh read_vtk_hex(const path& p) { return read_vtk_hex(Cursor::open(p)); }
+HexMesh read_vtk_hex(const path& p) {
+  return read_vtk_hex(Cursor::open(p));
+}
 
 HexMesh read_vtk_hex(Cursor c) {
   LegacyReader r(std::move(c));
@@ -951,7 +955,9 @@ HexMesh read_vtk_hex(Cursor c) {
   return hex_from_vtk(r.cursor(), d);
 }
 
-PolyMesh2 read_vtu_poly(const path& p) { return read_vtu_poly(Cursor::open(p)); }
+PolyMesh2 read_vtu_poly(const path& p) {
+  return read_vtu_poly(Cursor::open(p));
+}
 
 PolyMesh2 read_vtu_poly(Cursor c) {
   VtuReader r(std::move(c));
@@ -959,7 +965,9 @@ PolyMesh2 read_vtu_poly(Cursor c) {
   return poly_from_vtk(r.cursor(), d);
 }
 
-HexMesh read_vtu_hex(const path& p) { return read_vtu_hex(Cursor::open(p)); }
+HexMesh read_vtu_hex(const path& p) {
+  return read_vtu_hex(Cursor::open(p));
+}
 
 HexMesh read_vtu_hex(Cursor c) {
   VtuReader r(std::move(c));

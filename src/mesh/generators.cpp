@@ -4,6 +4,7 @@
 #include <numbers>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/generators.hpp>
+
 #include "util/index.hpp"
 
 namespace rigidsweep {

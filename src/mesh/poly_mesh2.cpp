@@ -1,7 +1,6 @@
-#include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <algorithm>
 #include <limits>
+#include <rigidsweep/mesh/poly_mesh2.hpp>
 
 namespace rigidsweep {
 

@@ -1,12 +1,10 @@
-#include <rigidsweep/quality/hex_quality.hpp>
-
-#include <rigidsweep/error.hpp>
-
-#include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
 
 #include "report_builder.hpp"
 

@@ -1,12 +1,13 @@
-#include <rigidsweep/quality/planar.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <rigidsweep/quality/planar.hpp>
 
 namespace rigidsweep {
 namespace {
-const Vec2& at(std::span<const Vec2> x, Index i) { return x[static_cast<std::size_t>(i)]; }
+const Vec2& at(std::span<const Vec2> x, Index i) {
+  return x[static_cast<std::size_t>(i)];
+}
 }  // namespace
 
 bool is_valid_element(const Face& f, std::span<const Vec2> x) {

@@ -1,6 +1,5 @@
-#include <rigidsweep/quality/report.hpp>
-
 #include <cmath>
+#include <rigidsweep/quality/report.hpp>
 
 namespace rigidsweep {
 

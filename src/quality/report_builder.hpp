@@ -2,14 +2,13 @@
 // Private to rigidsweep_quality: accumulates per-element metrics into a QualityReport in one pass
 // (statistics, histogram, thresholds, per-layer summaries and a bounded heap of the worst
 // elements), so a million-element report needs no per-element storage.
-#include <rigidsweep/error.hpp>
-#include <rigidsweep/quality/report.hpp>
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/quality/report.hpp>
 #include <utility>
 #include <vector>
 

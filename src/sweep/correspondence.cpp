@@ -11,6 +11,7 @@
 #include <rigidsweep/sweep/correspondence.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <set>
+
 #include "util/index.hpp"
 
 namespace rigidsweep {

@@ -5,6 +5,7 @@
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <unordered_set>
+
 #include "util/index.hpp"
 
 namespace rigidsweep {

@@ -8,6 +8,7 @@
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/layers.hpp>
 #include <rigidsweep/sweep/path.hpp>
+
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
 

@@ -114,7 +114,8 @@ void validate_outline(const std::vector<Loop2>& loops, std::string_view what) {
   if (!(scale > 0.0)) bad(fmt::format("{}: every point is the same", what));
   // Squared lengths must neither overflow nor underflow (as for meshes, mesh/topology.hpp).
   if (!(scale <= 1e100) || scale < 1e-100)
-    bad(fmt::format("{}: the outline spans {:.3g}, outside [1e-100, 1e100] where squared lengths would {} a "
+    bad(
+        fmt::format("{}: the outline spans {:.3g}, outside [1e-100, 1e100] where squared lengths would {} a "
                     "double; scale the coordinates",
                     what, scale, scale > 1.0 ? "overflow" : "underflow"));
   std::vector<Seg> segs;

@@ -8,6 +8,7 @@
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/projection.hpp>
+
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
 

@@ -11,8 +11,8 @@
 namespace rigidsweep {
 namespace {
 
-using enum_names::Names;
 using enum_names::name_of;
+using enum_names::Names;
 using enum_names::parse_name;
 
 constexpr Names<PathType, 3> path_names{

@@ -8,6 +8,7 @@
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
+
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
 
@@ -65,7 +66,8 @@ struct Sweeper::Impl {
     try {
       vr = validate_mesh(m);
     } catch (const InvalidMeshError& e) {
-      throw InvalidMeshError(fmt::format("source face ({}): {}", spec.source.name, e.what()), e.element(), e.vertex());
+      throw InvalidMeshError(fmt::format("source face ({}): {}", spec.source.name, e.what()), e.element(),
+                             e.vertex());
     }
     for (const auto& note : vr.notes) notes.push_back("source: " + note);
     for (Index f = 0; f < m.n_faces(); ++f)

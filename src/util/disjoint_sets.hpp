@@ -9,7 +9,9 @@ namespace rigidsweep::util {
 
 class DisjointSets {
 public:
-  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), std::size_t{0}); }
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
+  }
   [[nodiscard]] std::size_t size() const { return parent_.size(); }
   std::size_t find(std::size_t a) {
     while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];

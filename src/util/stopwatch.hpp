@@ -19,9 +19,7 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 class Stopwatch {
 public:
   Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  [[nodiscard]] double seconds() const {
-    return seconds_since(start_);
-  }
+  [[nodiscard]] double seconds() const { return seconds_since(start_); }
   [[nodiscard]] double milliseconds() const { return 1e3 * seconds(); }
   void restart() { start_ = std::chrono::steady_clock::now(); }
 

@@ -11,14 +11,14 @@
 #include <set>
 #include <string>
 
+#include "test_util.hpp"
+
 namespace rigidsweep {
 namespace {
 
 using nlohmann::json;
 
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using test::contains;
 
 std::string parse_error(const std::string& text) {
   try {

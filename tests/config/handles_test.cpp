@@ -10,6 +10,8 @@
 #include <set>
 #include <string>
 
+#include "test_util.hpp"
+
 namespace rigidsweep {
 namespace {
 
@@ -34,9 +36,7 @@ std::string fmt_double(double v) {
   return fmt::format("{:.17g}", v);
 }
 
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using test::contains;
 
 TEST(HandleFile, VertexHandlesInOrder) {
   const auto mesh = bar();

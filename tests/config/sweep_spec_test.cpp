@@ -9,6 +9,8 @@
 #include <rigidsweep/mesh/generators.hpp>
 #include <string>
 
+#include "test_util.hpp"
+
 namespace rigidsweep {
 namespace {
 
@@ -37,9 +39,7 @@ std::string error_of(const std::string& text, const fs::path& base = fs::temp_di
   return {};
 }
 
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using test::contains;
 
 TEST(SweepSpec, ParsesLoopsAndPathWithDefaults) {
   const SweepSpec s = parse_sweep_spec(

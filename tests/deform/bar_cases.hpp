@@ -1,12 +1,13 @@
 #pragma once
 // Procedural bar-bending cases shared by the deformation tests.
-#include <rigidsweep/deform/options.hpp>
-#include <rigidsweep/mesh/generators.hpp>
-#include <rigidsweep/mesh/topology.hpp>
-#include <rigidsweep/mesh/triangulate.hpp>
-
 #include <cmath>
 #include <numbers>
+#include <rigidsweep/deform/options.hpp>
+#include <rigidsweep/mesh/generators.hpp>
+#include <rigidsweep/mesh/poly_mesh2.hpp>
+#include <rigidsweep/mesh/topology.hpp>
+#include <rigidsweep/mesh/triangulate.hpp>
+#include <span>
 #include <vector>
 
 namespace rigidsweep::test {
@@ -58,6 +59,13 @@ inline SplitHandles split(const std::vector<Handle>& h) {
     s.targets.push_back(x.position);
   }
   return s;
+}
+
+/// Sum of the signed element areas at positions x.
+inline double total_area(const PolyMesh2& m, std::span<const Vec2> x) {
+  double a = 0;
+  for (const Face& f : m.faces) a += signed_area(f, x);
+  return a;
 }
 
 }  // namespace rigidsweep::test

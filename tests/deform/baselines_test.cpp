@@ -24,11 +24,7 @@ using test::rigid;
 
 using util::sz;
 
-double total_area(const PolyMesh2& m, std::span<const Vec2> x) {
-  double a = 0;
-  for (const Face& f : m.faces) a += signed_area(f, x);
-  return a;
-}
+using test::total_area;
 
 double max_distance(std::span<const Vec2> a, std::span<const Vec2> b) {
   double d = 0;

@@ -7,7 +7,6 @@
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/mesh/generators.hpp>
 #include <rigidsweep/mesh/triangulate.hpp>
-
 #include <vector>
 
 namespace rigidsweep {
@@ -57,7 +56,8 @@ Outcome solve_with(FactorKind kind, double supernodal_switch, Index nx, Index ny
   const Eigen::SparseMatrix<Scalar> L = grid_system<Scalar>(nx, ny);
   FactorOptions o;
   o.kind = kind;
-  if (supernodal_switch >= 0) o.supernodal_switch = o.supernodal_switch_real = supernodal_switch;  // else defaults
+  if (supernodal_switch >= 0)
+    o.supernodal_switch = o.supernodal_switch_real = supernodal_switch;  // else defaults
   SparseFactor f(o);
   f.factorize(L);
   const auto n = static_cast<std::size_t>(L.rows());

@@ -1,15 +1,15 @@
 // The huge-page allocation helpers (src/deform/huge_pages.hpp): they must behave as malloc does,
 // whatever pages the kernel gives, and SuiteSparse must allocate through them once a factor exists.
-#include <gtest/gtest.h>
+#include "../../src/deform/huge_pages.hpp"
+
 #include <SuiteSparse_config.h>
-#include <rigidsweep/deform/factor.hpp>
+#include <gtest/gtest.h>
 
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <numeric>
-
-#include "../../src/deform/huge_pages.hpp"
+#include <rigidsweep/deform/factor.hpp>
 
 namespace {
 

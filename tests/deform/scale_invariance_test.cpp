@@ -125,8 +125,8 @@ TEST(ScaleInvariance, StoppingRuleIsRelative) {
   // to the energy). Round-off can tip a borderline stopping decision by a few iterations, and a
   // converged result is only defined to about the tolerances: so 10% on the iteration count and
   // 100 x move_tolerance on the positions, not round-off.
-  for (const Similarity& S : {Similarity{1e-6, Vec2::Zero()}, Similarity{1e6, Vec2::Zero()},
-                              Similarity{1.0, Vec2(1e6, -1e6)}}) {
+  for (const Similarity& S :
+       {Similarity{1e-6, Vec2::Zero()}, Similarity{1e6, Vec2::Zero()}, Similarity{1.0, Vec2(1e6, -1e6)}}) {
     const Outcome r = bend(Elements::triangles, S, DeformOptions{});
     EXPECT_TRUE(r.unit.converged && r.mapped.converged) << "scale " << S.s;
     EXPECT_NEAR(r.unit.iterations, r.mapped.iterations, 0.1 * r.unit.iterations) << "scale " << S.s;
@@ -134,8 +134,8 @@ TEST(ScaleInvariance, StoppingRuleIsRelative) {
     // SIIV is scale-invariant and the elastic term scales with s^2: relative to the initial
     // energy the final one is the same.
     ASSERT_GT(r.unit.energy_history.front(), 0.0);
-    EXPECT_NEAR(r.mapped.energy / r.mapped.energy_history.front(), r.unit.energy / r.unit.energy_history.front(),
-                1e-6);
+    EXPECT_NEAR(r.mapped.energy / r.mapped.energy_history.front(),
+                r.unit.energy / r.unit.energy_history.front(), 1e-6);
   }
 }
 

@@ -5,11 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SparseCore>
+#include <functional>
 #include <rigidsweep/deform/deformer.hpp>
 #include <rigidsweep/deform/factor.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/generators.hpp>
-#include <functional>
 #include <string>
 #include <vector>
 

@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
 #include <rigidsweep/deform/deformer.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/planar.hpp>
@@ -13,11 +14,7 @@ using test::Elements;
 using test::make_bar;
 using test::rigid;
 
-double total_area(const PolyMesh2& m, std::span<const Vec2> x) {
-  double a = 0;
-  for (const Face& f : m.faces) a += signed_area(f, x);
-  return a;
-}
+using test::total_area;
 
 class BarTest : public ::testing::TestWithParam<Elements> {};
 
@@ -43,10 +40,12 @@ TEST_P(BarTest, RigidMotionOfAllHandlesGivesThatRigidMotion) {
 TEST_P(BarTest, UnmovedHandlesGiveTheRestMesh) {
   const PolyMesh2 bar = make_bar(GetParam());
   std::vector<Handle> h;
-  for (Index v : {Index(0), Index(17), Index(bar.n_vertices() - 1)}) h.push_back({v, bar.points[static_cast<std::size_t>(v)]});
+  for (Index v : {Index(0), Index(17), Index(bar.n_vertices() - 1)})
+    h.push_back({v, bar.points[static_cast<std::size_t>(v)]});
   const DeformResult r = deform(bar, h);
   for (Index v = 0; v < bar.n_vertices(); ++v)
-    EXPECT_LT((r.positions[static_cast<std::size_t>(v)] - bar.points[static_cast<std::size_t>(v)]).norm(), 1e-10);
+    EXPECT_LT((r.positions[static_cast<std::size_t>(v)] - bar.points[static_cast<std::size_t>(v)]).norm(),
+              1e-10);
 }
 
 TEST_P(BarTest, Bend90HasNoInversionAndKeepsArea) {
@@ -61,8 +60,9 @@ TEST_P(BarTest, Bend90HasNoInversionAndKeepsArea) {
   EXPECT_GE(r.area_ratio_min, 0.95);
   EXPECT_LE(r.area_ratio_max, 1.05);
   RecordProperty("area_ratio_min", std::to_string(r.area_ratio_min));
-  std::printf("bend90 %d: iterations %d, area ratio [%.4f, %.4f], total area %.5f\n", int(GetParam()), r.iterations,
-              r.area_ratio_min, r.area_ratio_max, total_area(bar, r.positions) / total_area(bar, bar.points));
+  std::printf("bend90 %d: iterations %d, area ratio [%.4f, %.4f], total area %.5f\n", int(GetParam()),
+              r.iterations, r.area_ratio_min, r.area_ratio_max,
+              total_area(bar, r.positions) / total_area(bar, bar.points));
 
   // SIIV alone shrinks elements visibly more than the combined energy (it is similarity-invariant,
   // so the inner side of the bend shrinks in both directions).
@@ -72,7 +72,8 @@ TEST_P(BarTest, Bend90HasNoInversionAndKeepsArea) {
   const double a0 = total_area(bar, bar.points);
   const double loss_siiv = 1.0 - total_area(bar, rs.positions) / a0;
   const double loss_paper = 1.0 - total_area(bar, r.positions) / a0;
-  std::printf("  area loss: siiv %.4f, paper %.4f; siiv min ratio %.4f\n", loss_siiv, loss_paper, rs.area_ratio_min);
+  std::printf("  area loss: siiv %.4f, paper %.4f; siiv min ratio %.4f\n", loss_siiv, loss_paper,
+              rs.area_ratio_min);
   EXPECT_GT(std::abs(loss_siiv), 2.0 * std::abs(loss_paper));
   EXPECT_LT(rs.area_ratio_min, r.area_ratio_min - 0.1);
   EXPECT_GT(rs.area_ratio_max, r.area_ratio_max + 0.1);
@@ -85,8 +86,8 @@ TEST_P(BarTest, Bend180HasNoInversion) {
   EXPECT_LT(r.max_handle_error, 1e-9 * bbox_diagonal(bar.points));
   for (std::size_t k = 1; k < r.energy_history.size(); ++k)
     EXPECT_LE(r.energy_history[k], r.energy_history[k - 1] * (1 + 1e-12)) << "iteration " << k;
-  std::printf("bend180 %d: iterations %d, area ratio [%.4f, %.4f]\n", int(GetParam()), r.iterations, r.area_ratio_min,
-              r.area_ratio_max);
+  std::printf("bend180 %d: iterations %d, area ratio [%.4f, %.4f]\n", int(GetParam()), r.iterations,
+              r.area_ratio_min, r.area_ratio_max);
 }
 
 TEST_P(BarTest, DirectAndLocalGlobalReachTheSameMinimiser) {
@@ -101,12 +102,14 @@ TEST_P(BarTest, DirectAndLocalGlobalReachTheSameMinimiser) {
   o.formulation = Formulation::local_global;
   const DeformResult b = deform(bar, h, o);
   double d = 0;
-  for (std::size_t v = 0; v < a.positions.size(); ++v) d = std::max(d, (a.positions[v] - b.positions[v]).norm());
+  for (std::size_t v = 0; v < a.positions.size(); ++v)
+    d = std::max(d, (a.positions[v] - b.positions[v]).norm());
   EXPECT_LT(d, 1e-6);
   EXPECT_NEAR(a.energy, b.energy, 1e-9 * a.energy);
 }
 
-INSTANTIATE_TEST_SUITE_P(Elements, BarTest, ::testing::Values(Elements::triangles, Elements::quads, Elements::mixed));
+INSTANTIATE_TEST_SUITE_P(Elements, BarTest,
+                         ::testing::Values(Elements::triangles, Elements::quads, Elements::mixed));
 
 TEST(Deformer, MovingHandlesReusesTheFactorisation) {
   const PolyMesh2 bar = make_bar(Elements::triangles);
@@ -180,7 +183,8 @@ TEST(Deformer, GuidedStartBendsWithEachHandleGroupWithoutFolding) {
       for (Method m : {Method::arap, Method::paper}) {
         DeformOptions o;
         o.method = m;
-        const std::string what = fmt::format("{} {}° {}", kind == Elements::triangles ? "tri" : "quad", deg, to_string(m));
+        const std::string what =
+            fmt::format("{} {}° {}", kind == Elements::triangles ? "tri" : "quad", deg, to_string(m));
         const DeformResult guided = start_of(bar, h, o, InitialGuess::guided);
         const DeformResult harmonic = start_of(bar, h, o, InitialGuess::harmonic);
         const DeformResult rest = start_of(bar, h, o, InitialGuess::rest);
@@ -189,7 +193,8 @@ TEST(Deformer, GuidedStartBendsWithEachHandleGroupWithoutFolding) {
         EXPECT_LT(guided.max_handle_error, 1e-9 * bbox_diagonal(bar.points)) << what;
         // Measured by the energy above the minimum the run reaches from there.
         const double minimum = deform(bar, h, o).energy;
-        const double excess = guided.energy - minimum, other = std::min(harmonic.energy, rest.energy) - minimum;
+        const double excess = guided.energy - minimum,
+                     other = std::min(harmonic.energy, rest.energy) - minimum;
         EXPECT_GT(excess, -1e-9 * minimum) << what;
         // arap's start is the closer (1e-4 of the others' excess measured): its elements want
         // exactly the rotations the start interpolates; paper's area term also wants the
@@ -237,8 +242,11 @@ TEST(Deformer, GuidedStartIsExactForARigidMotionOfHandleGroups) {
         const DeformResult r = start_of(bar, h, o, InitialGuess::guided);
         double err = 0;
         for (Index v = 0; v < bar.n_vertices(); ++v)
-          err = std::max(err, (r.positions[static_cast<std::size_t>(v)] - motion(bar.points[static_cast<std::size_t>(v)])).norm());
-        EXPECT_LT(err, 1e-9 * bbox_diagonal(bar.points)) << to_string(m) << " " << to_string(mode) << " " << to_string(f);
+          err = std::max(err, (r.positions[static_cast<std::size_t>(v)] -
+                               motion(bar.points[static_cast<std::size_t>(v)]))
+                                  .norm());
+        EXPECT_LT(err, 1e-9 * bbox_diagonal(bar.points))
+            << to_string(m) << " " << to_string(mode) << " " << to_string(f);
       }
 }
 
@@ -277,7 +285,8 @@ TEST(Deformer, PaperFromTheGuidedStartReachesTheSameMinimiserInBothForms) {
   const DeformResult b = deform(bar, h, o);
   EXPECT_EQ(b.factorizations, 1);
   double d = 0;
-  for (std::size_t v = 0; v < a.positions.size(); ++v) d = std::max(d, (a.positions[v] - b.positions[v]).norm());
+  for (std::size_t v = 0; v < a.positions.size(); ++v)
+    d = std::max(d, (a.positions[v] - b.positions[v]).norm());
   EXPECT_LT(d, 1e-6);
   EXPECT_NEAR(a.energy, b.energy, 1e-9 * a.energy);
   EXPECT_EQ(a.inverted_count, 0);
@@ -287,7 +296,8 @@ TEST(Deformer, PaperFromTheGuidedStartReachesTheSameMinimiserInBothForms) {
 /// the start), or 0.
 int first_plateau(const DeformResult& r, double tol) {
   for (std::size_t k = 1; k < r.energy_history.size(); ++k)
-    if (r.energy_history[k - 1] - r.energy_history[k] <= tol * r.energy_history[k - 1]) return static_cast<int>(k);
+    if (r.energy_history[k - 1] - r.energy_history[k] <= tol * r.energy_history[k - 1])
+      return static_cast<int>(k);
   return 0;
 }
 
@@ -313,7 +323,8 @@ TEST(Deformer, EnergyRuleWaitsWhileElementsAreInvertedButAtMostTwice) {
   EXPECT_GE(forced.iterations, 2 * k);  // it went on past the first plateau...
   // ...and stopped at the first plateau from 2k on
   for (int j = 2 * k; j < forced.iterations; ++j)
-    EXPECT_GT(forced.energy_history[static_cast<std::size_t>(j) - 1] - forced.energy_history[static_cast<std::size_t>(j)],
+    EXPECT_GT(forced.energy_history[static_cast<std::size_t>(j) - 1] -
+                  forced.energy_history[static_cast<std::size_t>(j)],
               o.energy_tolerance * forced.energy_history[static_cast<std::size_t>(j) - 1])
         << j;
   // Without inverted elements the first plateau ends the run.
@@ -340,7 +351,8 @@ TEST(Deformer, InitialGuessesOfDifferentSystemsShareOneDeformer) {
     const DeformResult alone = fresh.solve(p);
     // The starts agree to round-off (the area model's Newton starts from the Deformer's last
     // stretches, so later iterates may part within the stopping tolerances).
-    EXPECT_NEAR(shared.energy_history.front(), alone.energy_history.front(), 1e-12 * alone.energy_history.front())
+    EXPECT_NEAR(shared.energy_history.front(), alone.energy_history.front(),
+                1e-12 * alone.energy_history.front())
         << to_string(g);
     EXPECT_NEAR(shared.energy, alone.energy, 1e-4 * alone.energy) << to_string(g);  // 4e-6 seen (harmonic)
     EXPECT_EQ(shared.inverted_count, 0);
@@ -373,7 +385,8 @@ TEST(Deformer, AffineReferenceReproducesAnAffineTarget) {
     o.formulation = f;
     const DeformResult r = deform(bar, h, o);
     for (Index v = 0; v < bar.n_vertices(); ++v)
-      EXPECT_LT((r.positions[static_cast<std::size_t>(v)] - (A * bar.points[static_cast<std::size_t>(v)] + t)).norm(),
+      EXPECT_LT((r.positions[static_cast<std::size_t>(v)] - (A * bar.points[static_cast<std::size_t>(v)] + t))
+                    .norm(),
                 1e-10);
   }
 }

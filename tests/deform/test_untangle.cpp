@@ -1,11 +1,8 @@
 // Tests of the untangling stage (docs/UNTANGLE.md). Meshes are built here, procedurally; validity
 // and quality are recomputed here from corner cross products, independently of the library.
 #include <gtest/gtest.h>
-#include <rigidsweep/deform/untangle.hpp>
-#include <rigidsweep/error.hpp>
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,7 +10,10 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <rigidsweep/deform/untangle.hpp>
+#include <rigidsweep/error.hpp>
 #include <set>
+
 #include "../../src/deform/untangle_stages.hpp"
 #include "util/index.hpp"
 
@@ -76,7 +76,8 @@ PolyMesh2 quad_grid(int nx, int ny) {
     for (int i = 0; i <= nx; ++i) m.points.emplace_back(double(i) / nx, double(j) / ny);
   auto id = [&](int i, int j) { return static_cast<Index>(j * (nx + 1) + i); };
   for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) m.faces.push_back(Face::quad(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)));
+    for (int i = 0; i < nx; ++i)
+      m.faces.push_back(Face::quad(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)));
   return m;
 }
 
@@ -163,7 +164,8 @@ std::vector<Vec2> star_positions(int n_nodes, int first_tip) {
 }
 
 /// Least-squares affine map of the source nodes onto the targets (Roca–Sarrate), applied to all.
-std::vector<Vec2> affine_image(const std::vector<Vec2>& pts, const std::vector<Vec2>& src, const std::vector<Vec2>& dst) {
+std::vector<Vec2> affine_image(const std::vector<Vec2>& pts, const std::vector<Vec2>& src,
+                               const std::vector<Vec2>& dst) {
   Eigen::MatrixXd A(static_cast<Eigen::Index>(src.size()), 3), B(static_cast<Eigen::Index>(src.size()), 2);
   for (std::size_t i = 0; i < src.size(); ++i) {
     A.row(static_cast<Eigen::Index>(i)) << src[i].x(), src[i].y(), 1.0;
@@ -171,7 +173,9 @@ std::vector<Vec2> affine_image(const std::vector<Vec2>& pts, const std::vector<V
   }
   const Eigen::MatrixXd T = A.colPivHouseholderQr().solve(B);
   std::vector<Vec2> out;
-  for (const Vec2& p : pts) out.emplace_back(T(0, 0) * p.x() + T(1, 0) * p.y() + T(2, 0), T(0, 1) * p.x() + T(1, 1) * p.y() + T(2, 1));
+  for (const Vec2& p : pts)
+    out.emplace_back(T(0, 0) * p.x() + T(1, 0) * p.y() + T(2, 0),
+                     T(0, 1) * p.x() + T(1, 1) * p.y() + T(2, 1));
   return out;
 }
 
@@ -197,7 +201,8 @@ StarCase star_case(bool affine_interior, bool triangles, bool mixed = false, int
   return c;
 }
 
-void expect_fixed_unchanged(const std::vector<Vec2>& before, const std::vector<Vec2>& after, const std::vector<Index>& fixed) {
+void expect_fixed_unchanged(const std::vector<Vec2>& before, const std::vector<Vec2>& after,
+                            const std::vector<Index>& fixed) {
   for (Index v : fixed) {
     EXPECT_EQ(before[sz(v)].x(), after[sz(v)].x()) << "fixed vertex " << v;
     EXPECT_EQ(before[sz(v)].y(), after[sz(v)].y()) << "fixed vertex " << v;
@@ -205,10 +210,11 @@ void expect_fixed_unchanged(const std::vector<Vec2>& before, const std::vector<V
 }
 
 void report(const char* name, const UntangleResult& r) {
-  std::printf("[untangle] %-28s inverted %d -> %d, min SJ %.3f -> %.3f, %.3f s, %d outer / %d Newton, %d local "
-              "moves, %d region(s)\n",
-              name, r.inverted_before, r.inverted_after, r.min_quality_before, r.min_quality_after, r.seconds,
-              r.iterations, r.newton_iterations, r.local_moves, r.regions);
+  std::printf(
+      "[untangle] %-28s inverted %d -> %d, min SJ %.3f -> %.3f, %.3f s, %d outer / %d Newton, %d local "
+      "moves, %d region(s)\n",
+      name, r.inverted_before, r.inverted_after, r.min_quality_before, r.min_quality_after, r.seconds,
+      r.iterations, r.newton_iterations, r.local_moves, r.regions);
 }
 
 // ---- the energy ---------------------------------------------------------------------------------
@@ -405,7 +411,8 @@ TEST(Untangle, AnnulusWhoseHoleMovesOffCentreAndShrinks) {
     }
   auto id = [&](int r, int a) { return static_cast<Index>(r * na + (a % na)); };
   for (int r = 0; r < nr; ++r)
-    for (int a = 0; a < na; ++a) m.faces.push_back(Face::quad(id(r + 1, a), id(r + 1, a + 1), id(r, a + 1), id(r, a)));
+    for (int a = 0; a < na; ++a)
+      m.faces.push_back(Face::quad(id(r + 1, a), id(r + 1, a + 1), id(r, a + 1), id(r, a)));
   ASSERT_EQ(count_invalid(m, m.points), 0);
   std::vector<Vec2> x = m.points;
   std::vector<Index> fixed;
@@ -508,7 +515,8 @@ TEST(Untangle, SimplicialAndSupernodalFactorsAgree) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.15, 0.15);
   for (std::size_t i = 0; i < start.size(); ++i)
-    if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<Index>(i))) start[i] += Vec2(u(rng), u(rng));
+    if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<Index>(i)))
+      start[i] += Vec2(u(rng), u(rng));
   UntangleOptions opt;
   opt.local_first = false;  // the global pass only, so that every move goes through the factor
   std::vector<Vec2> xs = start, xc = start;
@@ -589,7 +597,8 @@ TEST(Untangle, FreeVertexWithEmptyKernelIsDetected) {
   EXPECT_EQ(r.status, UntangleStatus::boundary_obstruction);
   // The same fan inside a convex octagon is fine.
   PolyMesh2 ok = m;
-  for (Index i = 0; i < 8; ++i) ok.points[sz(i)] = Vec2(std::cos(i * std::numbers::pi / 4), std::sin(i * std::numbers::pi / 4));
+  for (Index i = 0; i < 8; ++i)
+    ok.points[sz(i)] = Vec2(std::cos(i * std::numbers::pi / 4), std::sin(i * std::numbers::pi / 4));
   ok.points[8] = Vec2(0.9, 0.9);
   std::vector<Vec2> y = ok.points;
   EXPECT_TRUE(find_boundary_obstructions(ok, y, fixed).empty());
@@ -604,12 +613,14 @@ TEST(Untangle, CrossingBoundaryAndClockwiseBoundaryAreDetected) {
   std::vector<Vec2> x = m.points;
   x[2] = Vec2(0.5, 1.2);  // bottom middle node pulled above the top edge
   auto obs = find_boundary_obstructions(m, x, fixed);
-  EXPECT_TRUE(std::any_of(obs.begin(), obs.end(), [](const auto& o) { return o.kind == ObstructionKind::boundary_crossing; }));
+  EXPECT_TRUE(std::any_of(obs.begin(), obs.end(),
+                          [](const auto& o) { return o.kind == ObstructionKind::boundary_crossing; }));
   // mirrored: every element inverted, the boundary clockwise
   std::vector<Vec2> y = m.points;
   for (Vec2& p : y) p.x() = -p.x();
   obs = find_boundary_obstructions(m, y, fixed);
-  EXPECT_TRUE(std::any_of(obs.begin(), obs.end(), [](const auto& o) { return o.kind == ObstructionKind::nonpositive_area; }));
+  EXPECT_TRUE(std::any_of(obs.begin(), obs.end(),
+                          [](const auto& o) { return o.kind == ObstructionKind::nonpositive_area; }));
   EXPECT_TRUE(find_boundary_obstructions(m, m.points, fixed).empty());
 }
 

@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/generators.hpp>
 #include <rigidsweep/mesh/topology.hpp>
 #include <rigidsweep/mesh/triangulate.hpp>
-
-#include <algorithm>
 #include <string>
+
+#include "test_util.hpp"
 
 namespace rigidsweep {
 namespace {
@@ -27,7 +29,7 @@ std::string error_of(F&& f) {
   return "";
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+using test::contains;
 
 TEST(Validation, AcceptsAGridAndCountsNothing) {
   PolyMesh2 m = make_grid(4, 3);
@@ -124,7 +126,8 @@ TEST(Topology, OneRingsAreCounterClockwise) {
     EXPECT_EQ(ring.size(), faces.size() + (boundary ? 1 : 0)) << "vertex " << v;
     const Vec2 c = m.points[static_cast<std::size_t>(v)];
     for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
-      const Vec2 a = m.points[static_cast<std::size_t>(ring[i])] - c, b = m.points[static_cast<std::size_t>(ring[i + 1])] - c;
+      const Vec2 a = m.points[static_cast<std::size_t>(ring[i])] - c,
+                 b = m.points[static_cast<std::size_t>(ring[i + 1])] - c;
       EXPECT_GT(cross2(a, b), 0.0) << "vertex " << v << " sector " << i;
     }
   }

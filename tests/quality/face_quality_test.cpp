@@ -1,15 +1,14 @@
 // Quad and triangle Verdict metrics, planar and surface reports.
-#include <rigidsweep/error.hpp>
-#include <rigidsweep/mesh/generators.hpp>
-#include <rigidsweep/quality/face_quality.hpp>
-#include <rigidsweep/quality/planar.hpp>
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/mesh/generators.hpp>
+#include <rigidsweep/quality/face_quality.hpp>
+#include <rigidsweep/quality/planar.hpp>
 
 #include "fixtures.hpp"
 

@@ -1,11 +1,10 @@
 // Single-hex Verdict metrics: ideal values, closed forms for affine images and the square frustum,
 // inversion, degeneracy and invariance under the 24 rotations of the node labels.
-#include <rigidsweep/quality/hex_quality.hpp>
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <rigidsweep/quality/hex_quality.hpp>
 #include <set>
 
 #include "fixtures.hpp"

@@ -1,12 +1,11 @@
 // hex_quality_report(): statistics, histogram, thresholds, worst elements, layers, errors.
-#include <rigidsweep/error.hpp>
-#include <rigidsweep/quality/hex_quality.hpp>
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
 
 #include "fixtures.hpp"
 

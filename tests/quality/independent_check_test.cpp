@@ -2,12 +2,11 @@
 // x(u, v, w) = sum_i N_i(u, v, w) P_i on [0,1]^3, by central differences of x itself (exact up to
 // rounding, since x is linear in each variable separately), evaluated at the 8 corners and the
 // centre, with Eigen's determinant, inverse and norms. No edge table, no principal-axis formula.
-#include <rigidsweep/quality/hex_quality.hpp>
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <rigidsweep/quality/hex_quality.hpp>
 
 #include "fixtures.hpp"
 

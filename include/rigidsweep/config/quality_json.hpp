@@ -1,9 +1,8 @@
 #pragma once
 // The JSON form of a QualityReport (`rigidsweep quality --report`, and the quality part of the
 // sweep report). Keys are listed in docs/QUALITY.md; non-finite numbers are written as null.
-#include <rigidsweep/quality/report.hpp>
-
 #include <filesystem>
+#include <rigidsweep/quality/report.hpp>
 #include <string>
 
 namespace rigidsweep {

@@ -1,9 +1,8 @@
 #pragma once
 // Least-squares affine and similarity maps between point sets (Roca & Sarrate: the affine map
 // A = (Σ ỹ x̃ᵀ)(Σ x̃ x̃ᵀ)⁻¹, b = ȳ − A x̄ on centred points).
-#include <rigidsweep/mesh/types.hpp>
-
 #include <Eigen/Core>
+#include <rigidsweep/mesh/types.hpp>
 #include <span>
 #include <vector>
 

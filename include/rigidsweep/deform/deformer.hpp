@@ -1,9 +1,8 @@
 #pragma once
 // The as-rigid-as-possible deformer: a one-shot function and a solver class that keeps its
 // factorisation while the handle set is unchanged (docs/DEFORM.md).
-#include <rigidsweep/deform/options.hpp>
-
 #include <memory>
+#include <rigidsweep/deform/options.hpp>
 #include <span>
 
 namespace rigidsweep {
@@ -46,6 +45,7 @@ private:
 
 /// One-shot deformation: builds a Deformer, sets the handles, solves.
 /// \throw as Deformer
-DeformResult deform(const PolyMesh2& rest, std::span<const Handle> handles, const DeformOptions& options = {});
+DeformResult deform(const PolyMesh2& rest, std::span<const Handle> handles,
+                    const DeformOptions& options = {});
 
 }  // namespace rigidsweep

@@ -3,7 +3,6 @@
 // (SuiteSparse CHOLMOD, simplicial or supernodal, fill-reducing ordering). The symbolic analysis
 // is kept, so a matrix with the same pattern refactorises numerically only.
 #include <Eigen/SparseCore>
-
 #include <complex>
 #include <memory>
 #include <span>
@@ -16,7 +15,8 @@ using Complex = std::complex<double>;
 enum class Ordering { automatic, amd, metis, natural };
 
 enum class FactorKind {
-  automatic,   ///< supernodal (BLAS) once the factor is dense enough to pay off (FactorOptions::supernodal_switch)
+  automatic,  ///< supernodal (BLAS) once the factor is dense enough to pay off
+              ///< (FactorOptions::supernodal_switch)
   supernodal,
   simplicial,  ///< no BLAS calls: fastest for small meshes, immune to BLAS-thread contention
 };

@@ -1,8 +1,7 @@
 #pragma once
 // Options and results of the planar deformation (docs/DEFORM.md).
-#include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <functional>
+#include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -33,9 +32,9 @@ enum class Reference {
 
 /// How the quadric is solved.
 enum class Formulation {
-  automatic,    ///< direct below `local_global_min_vertices`, local/global above
-  direct,       ///< the SIIV quadric as one complex-Hermitian n×n system; only rotations iterate
-  local_global, ///< one similarity per corner + one rotation per element; real Laplacian, x and y
+  automatic,     ///< direct below `local_global_min_vertices`, local/global above
+  direct,        ///< the SIIV quadric as one complex-Hermitian n×n system; only rotations iterate
+  local_global,  ///< one similarity per corner + one rotation per element; real Laplacian, x and y
 };
 
 enum class ElasticWeights {
@@ -66,8 +65,8 @@ enum class StopReason {
   small_move,      ///< max vertex move < move_tolerance × bbox diagonal
   small_decrease,  ///< relative energy decrease < energy_tolerance
   max_iterations,
-  single_solve,    ///< a one-solve method (siiv, affine, laplace)
-  interrupted,     ///< the iteration callback asked to stop
+  single_solve,  ///< a one-solve method (siiv, affine, laplace)
+  interrupted,   ///< the iteration callback asked to stop
 };
 
 std::string_view to_string(Method m);
@@ -135,10 +134,10 @@ struct DeformResult {
   double max_handle_error = 0.0;  ///< absolute, max over handles of |z_k − p_k|
   double area_ratio_min = 1.0;
   double area_ratio_max = 1.0;
-  double setup_seconds = 0.0;   ///< assembly + factorisation (0 when the factor was reused)
-  double solve_seconds = 0.0;   ///< iterations
-  int factorizations = 0;       ///< numeric factorisations this solve needed
-  int linear_solves = 0;        ///< triangular solve pairs (initial guess included)
+  double setup_seconds = 0.0;         ///< assembly + factorisation (0 when the factor was reused)
+  double solve_seconds = 0.0;         ///< iterations
+  int factorizations = 0;             ///< numeric factorisations this solve needed
+  int linear_solves = 0;              ///< triangular solve pairs (initial guess included)
   double linear_solve_seconds = 0.0;  ///< time inside them: the floor of an iteration's cost
   bool direct_formulation = true;     ///< which form ran (complex-Hermitian or local/global)
 };

@@ -2,10 +2,9 @@
 // Untangling of planar tri/quad meshes with fixed vertices (docs/METHOD.md §5, docs/UNTANGLE.md):
 // a cheap local pass (move a vertex into the kernel of its star) and a global pass that minimises
 // the regularised foldover-free energy of Garanzha et al. 2021 with a damped Newton method.
-#include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <functional>
 #include <optional>
+#include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <span>
 #include <string>
 #include <string_view>
@@ -68,34 +67,34 @@ struct UntangleOptions {
   /// term (the paper's θ = λ / (1 + λ); its 2-D default θ = 1/128 is λ = 1/127).
   double lambda = 1.0;
   UntangleReference reference = UntangleReference::rest_scaled;
-  int max_outer = 100;           ///< outer (ε) iterations per region
-  int max_inner = 30;            ///< Newton iterations per outer iteration (converge them: the
-                                 ///< ε rule assumes it)
-  double outer_tolerance = 1e-5; ///< stop once valid and |ΔE|/E < this (the paper's rule)
-  double inner_tolerance = 1e-9; ///< Newton stops when the decrement < this × E
-  double epsilon_floor = 1e-9;   ///< smallest ε (det J is relative to the reference, so ~1)
-  bool check_boundary = true;    ///< run find_boundary_obstructions() first; fail at once if any
+  int max_outer = 100;            ///< outer (ε) iterations per region
+  int max_inner = 30;             ///< Newton iterations per outer iteration (converge them: the
+                                  ///< ε rule assumes it)
+  double outer_tolerance = 1e-5;  ///< stop once valid and |ΔE|/E < this (the paper's rule)
+  double inner_tolerance = 1e-9;  ///< Newton stops when the decrement < this × E
+  double epsilon_floor = 1e-9;    ///< smallest ε (det J is relative to the reference, so ~1)
+  bool check_boundary = true;     ///< run find_boundary_obstructions() first; fail at once if any
   UntangleLinearSolver linear_solver = UntangleLinearSolver::automatic;
   Index cholmod_min_vertices = 8000;  ///< automatic: supernodal from this many optimised vertices
-  double max_seconds = 0.0;      ///< wall-clock limit (steady clock), <= 0: none
+  double max_seconds = 0.0;           ///< wall-clock limit (steady clock), <= 0: none
   /// Called after every outer iteration; return false to stop (UntangleStatus::interrupted).
   std::function<bool(const UntangleProgress&)> should_continue;
 };
 
 /// Why the fixed vertices alone make a valid (or injective) mesh impossible.
 enum class ObstructionKind {
-  fixed_element_invalid,   ///< an element corner whose three vertices are all fixed is not
-                           ///< strictly convex (a triangle: the triangle is inverted/degenerate)
-  empty_kernel,            ///< a free vertex whose neighbours are all fixed has no valid position
-  boundary_crossing,       ///< two fixed boundary edges intersect
-  nonpositive_area,        ///< a component with every boundary vertex fixed encloses area <= 0
+  fixed_element_invalid,  ///< an element corner whose three vertices are all fixed is not
+                          ///< strictly convex (a triangle: the triangle is inverted/degenerate)
+  empty_kernel,           ///< a free vertex whose neighbours are all fixed has no valid position
+  boundary_crossing,      ///< two fixed boundary edges intersect
+  nonpositive_area,       ///< a component with every boundary vertex fixed encloses area <= 0
 };
 
 struct BoundaryObstruction {
   ObstructionKind kind = ObstructionKind::fixed_element_invalid;
-  Index element = -1;  ///< 0-based face id (-1 if none applies)
-  Index vertex = -1;   ///< 0-based vertex id (-1 if none applies)
-  std::string message; ///< a full sentence: element, reason, suggested fix
+  Index element = -1;   ///< 0-based face id (-1 if none applies)
+  Index vertex = -1;    ///< 0-based vertex id (-1 if none applies)
+  std::string message;  ///< a full sentence: element, reason, suggested fix
 };
 
 struct UntangleResult {
@@ -110,10 +109,10 @@ struct UntangleResult {
   std::vector<Index> still_inverted;  ///< ids of the invalid faces left in x
   double min_quality_before = 0.0;    ///< min planar scaled Jacobian (< 0 when inverted)
   double min_quality_after = 0.0;
-  double energy = 0.0;    ///< final normalised energy of the last region (0 if no global pass)
+  double energy = 0.0;  ///< final normalised energy of the last region (0 if no global pass)
   double seconds = 0.0;
   std::vector<BoundaryObstruction> obstructions;  ///< filled when check_boundary found some
-  std::string message;    ///< one line for a user: what happened, what to do
+  std::string message;                            ///< one line for a user: what happened, what to do
 };
 
 /// Moves the free vertices of x so that every face becomes valid: a triangle's signed area > 0, a

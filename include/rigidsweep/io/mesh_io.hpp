@@ -1,10 +1,9 @@
 #pragma once
 // Reading and writing meshes, the format chosen by the file's extension (docs/FORMATS.md).
 // Vertex order and tags are preserved. Every writer is atomic (io/atomic_file.hpp).
+#include <filesystem>
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
-
-#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -16,9 +15,9 @@ enum class MeshFormat { obj, off, msh, vtk, vtu, inp, exo, svg };
 MeshFormat format_from_path(const std::filesystem::path& path);
 
 struct MeshWriteOptions {
-  int msh_version = 41;   ///< 41 (default) or 22
-  bool binary = false;    ///< binary MSH (ASCII by default)
-  int precision = 17;     ///< significant digits for ASCII coordinates (17 round-trips a double)
+  int msh_version = 41;  ///< 41 (default) or 22
+  bool binary = false;   ///< binary MSH (ASCII by default)
+  int precision = 17;    ///< significant digits for ASCII coordinates (17 round-trips a double)
 };
 
 /// Reads a planar tri/quad mesh (.obj .off .msh .vtk .vtu). z must be constant (it is dropped); other
@@ -38,7 +37,8 @@ HexMesh read_hex_mesh(const std::filesystem::path& path);
 /// The readers over bytes already in memory (fuzzing, embedded data): `format` replaces the
 /// extension, `label` stands for the file name in messages. Same errors as the path readers
 /// (an empty `data` is a ParseError), never IoError.
-PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format, const std::string& label = "<memory>");
+PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format,
+                                     const std::string& label = "<memory>");
 HexMesh read_hex_mesh_from_memory(std::string data, MeshFormat format, const std::string& label = "<memory>");
 
 /// Writes a hex mesh with its groups and cell fields (.msh .vtu .vtk .inp .exo).

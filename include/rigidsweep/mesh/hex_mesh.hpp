@@ -1,8 +1,7 @@
 #pragma once
 // An all-hexahedral (or, for quality checks, all-quad surface) mesh with named groups.
-#include <rigidsweep/mesh/types.hpp>
-
 #include <array>
+#include <rigidsweep/mesh/types.hpp>
 #include <string>
 #include <vector>
 
@@ -47,7 +46,7 @@ struct HexMesh {
 };
 
 /// Local faces of a hex in Exodus side order (outward normals for a positively oriented hex).
-inline constexpr std::array<std::array<int, 4>, 6> hex_local_faces{{
-    {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {0, 4, 7, 3}, {0, 3, 2, 1}, {4, 5, 6, 7}}};
+inline constexpr std::array<std::array<int, 4>, 6> hex_local_faces{
+    {{0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {0, 4, 7, 3}, {0, 3, 2, 1}, {4, 5, 6, 7}}};
 
 }  // namespace rigidsweep

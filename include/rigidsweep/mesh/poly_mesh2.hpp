@@ -1,8 +1,7 @@
 #pragma once
 // A planar triangle, quad or mixed tri/quad mesh.
-#include <rigidsweep/mesh/types.hpp>
-
 #include <array>
+#include <rigidsweep/mesh/types.hpp>
 #include <span>
 #include <vector>
 

@@ -2,7 +2,6 @@
 // Validation and topology of planar meshes: orientation, manifoldness, components, boundary loops,
 // ordered one-rings and boundary corners.
 #include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <string>
 #include <vector>
 
@@ -19,10 +18,10 @@ struct ValidationOptions {
 
 /// What validate_mesh() found and changed.
 struct ValidationReport {
-  Index flipped_faces = 0;       ///< faces flipped to make the orientation consistent and CCW
-  Index n_components = 0;        ///< edge-connected components
-  Index isolated_vertices = 0;   ///< vertices used by no face (only if allowed)
-  Index coincident_pairs = 0;    ///< pairs of distinct vertices at exactly the same position (noted)
+  Index flipped_faces = 0;         ///< faces flipped to make the orientation consistent and CCW
+  Index n_components = 0;          ///< edge-connected components
+  Index isolated_vertices = 0;     ///< vertices used by no face (only if allowed)
+  Index coincident_pairs = 0;      ///< pairs of distinct vertices at exactly the same position (noted)
   std::vector<std::string> notes;  ///< human-readable notes ("12 faces were clockwise; flipped")
 };
 

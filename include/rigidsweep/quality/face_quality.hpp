@@ -5,11 +5,10 @@
 // Orientation: planar elements are measured against +z, so a clockwise element is inverted
 // (scaled Jacobian < 0), as in quality/planar.hpp. A 3-D surface quad is measured against its
 // own centre normal X1 x X2 (Verdict), which flips with the quad: only folds show as inverted.
+#include <array>
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <rigidsweep/quality/report.hpp>
-
-#include <array>
 #include <span>
 
 namespace rigidsweep {

@@ -2,10 +2,9 @@
 // Hexahedral quality metrics with Verdict's definitions (Stimpson et al. 2007; docs/QUALITY.md):
 // scaled Jacobian, shape, skew, condition number, edge ratio and Jacobian, for one hex or a mesh.
 // Node order as VTK and Gmsh: bottom quad 0-1-2-3, top quad 4-5-6-7 above it (mesh/hex_mesh.hpp).
+#include <array>
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/quality/report.hpp>
-
-#include <array>
 #include <span>
 #include <vector>
 

@@ -1,7 +1,6 @@
 #pragma once
 // Planar element validity and simple metrics, evaluated at any positions of a mesh's vertices.
 #include <rigidsweep/mesh/poly_mesh2.hpp>
-
 #include <span>
 #include <vector>
 

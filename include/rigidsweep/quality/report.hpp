@@ -3,12 +3,11 @@
 // statistics, a scaled-Jacobian histogram, counts below thresholds and the worst elements.
 // Plain data, built by hex_quality_report() (quality/hex_quality.hpp) and planar_quality_report()
 // (quality/face_quality.hpp). Formulas, ranges and references: docs/QUALITY.md.
-#include <rigidsweep/mesh/types.hpp>
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <rigidsweep/mesh/types.hpp>
 #include <string_view>
 #include <vector>
 

@@ -45,9 +45,9 @@ void make_valid(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<const Ind
                 const UntangleOptions& options, std::string_view stage, StageReport& report);
 
 /// Deforms the source face so that boundary[i] lands exactly on targets[i]:
-/// paper / arap / siiv / igarashi with Reference::affine, laplace, or the plain least-squares affine map of the
-/// boundary nodes (interior nodes mapped, boundary nodes set on their targets). With `untangle`
-/// the result is made valid (make_valid()); without, it is returned as the method left it.
+/// paper / arap / siiv / igarashi with Reference::affine, laplace, or the plain least-squares affine map of
+/// the boundary nodes (interior nodes mapped, boundary nodes set on their targets). With `untangle` the
+/// result is made valid (make_valid()); without, it is returned as the method left it.
 /// \pre source validated; boundary = all boundary nodes
 /// \throw NoValidResultError (see check_boundary_feasible, make_valid); as Deformer
 ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> boundary,

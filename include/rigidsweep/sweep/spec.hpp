@@ -65,12 +65,12 @@ struct PathSpec {
 
 /// How the source face is deformed onto the target outline (docs/METHOD.md §6.2).
 enum class ProjectionMethod {
-  paper,    ///< SIIV + elastic energy relative to the source's affine image (default)
-  arap,     ///< ARAP relative to the affine image
-  affine,   ///< the least-squares affine map of the boundary nodes (Roca–Sarrate); boundary on target
-  laplace,  ///< uniform (Tutte) Laplacian with the boundary fixed
-  siiv,     ///< E_SIIV alone (one solve) relative to the affine image (docs/BASELINES.md)
-  igarashi, ///< Igarashi et al. 2005 two-step relative to the affine image (docs/BASELINES.md)
+  paper,     ///< SIIV + elastic energy relative to the source's affine image (default)
+  arap,      ///< ARAP relative to the affine image
+  affine,    ///< the least-squares affine map of the boundary nodes (Roca–Sarrate); boundary on target
+  laplace,   ///< uniform (Tutte) Laplacian with the boundary fixed
+  siiv,      ///< E_SIIV alone (one solve) relative to the affine image (docs/BASELINES.md)
+  igarashi,  ///< Igarashi et al. 2005 two-step relative to the affine image (docs/BASELINES.md)
 };
 
 /// How the interior nodes of the layers between the end faces are placed (docs/METHOD.md §6.3).

@@ -1,16 +1,15 @@
 // The JSON form of a quality report: every figure present, non-finite numbers as null, atomic write.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
 #include <rigidsweep/config/quality_json.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/generators.hpp>
 #include <rigidsweep/quality/face_quality.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-
-#include <filesystem>
-#include <fstream>
-#include <numeric>
 
 namespace rigidsweep {
 namespace {

@@ -6,13 +6,12 @@
 //   hexes M          then M lines "n0 .. n7 sj shape skew condition edge_ratio jacobian"
 //   planar_nodes N   then N lines "x y"
 //   faces M          then M lines "k v0 .. v(k-1) sj shape skew condition edge_ratio jacobian"
-#include <rigidsweep/quality/face_quality.hpp>
-#include <rigidsweep/quality/hex_quality.hpp>
-
 #include <fmt/format.h>
 
 #include <cstdio>
 #include <random>
+#include <rigidsweep/quality/face_quality.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
 
 using namespace rigidsweep;
 
