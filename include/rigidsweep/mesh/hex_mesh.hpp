@@ -36,6 +36,9 @@ struct HexMesh {
   std::vector<Hex> hexes;
   std::vector<Index> layer;  ///< per hex: sweep layer (0-based), empty if unknown
   std::vector<Index> block;  ///< per hex: block id (0-based), empty means one block
+  /// Name of each block (a CAD volume's name); empty, or one per block id. The writers make one
+  /// volume group per block with these names (msh physical volumes, inp ELSETs, exo element blocks).
+  std::vector<std::string> block_names;
   std::vector<FaceGroup> surfaces;
   std::vector<NodeGroup> node_sets;
   std::string volume_name = "volume";
