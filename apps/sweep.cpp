@@ -4,15 +4,19 @@
 
 #include <rigidsweep/config/sweep_spec.hpp>
 #include <rigidsweep/error.hpp>
+#include <rigidsweep/io/atomic_file.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/sweep/cad_sweep.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
 #ifdef RIGIDSWEEP_HAVE_GMSH
 #include <rigidsweep/sweep/outline_mesher.hpp>
 #endif
 
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "cli_common.hpp"
@@ -34,7 +38,26 @@ struct SweepArgs {
   int msh_version = 41;
   bool binary = false;
   bool quiet = false;
+  double size = 0.0;
+  bool dry_run = false;
 };
+
+bool given_size(const CLI::App& sub) {
+  return sub.count("--size") > 0;
+}
+
+/// The spec's text, to tell a CAD spec from a path spec (IoError as the readers give it).
+std::string read_spec_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) {
+    std::error_code ec;
+    if (!fs::exists(p, ec)) throw IoError(fmt::format("cannot open '{}': no such file", p.string()));
+    throw IoError(fmt::format("cannot read '{}'", p.string()));
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 std::string stage_line(const StageReport& s) {
   std::string line = s.method;
@@ -121,17 +144,162 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
   }
 }
 
+/// The faces of a volume for the summary: "12" or "12 ('top')" when the face has a name of its own.
+std::string face_text(const CadTopology& topo, int f) {
+  const CadFace& face = topo.faces.at(f);
+  return face.name == fmt::format("surface_{}", f) ? std::to_string(f)
+                                                   : fmt::format("{} ('{}')", f, face.name);
+}
+
+void print_classification(const CadClassification& cls) {
+  fmt::print("  model         {} volume{}, {} faces, size {} (model {})\n", cls.topology.volumes.size(),
+             cls.topology.volumes.size() == 1 ? "" : "s", cls.topology.faces.size(), short_number(cls.size),
+             short_number(cls.topology.model_size));
+  for (std::size_t i = 0; i < cls.volumes.size(); ++i) {
+    const CadVolumeClass& c = cls.volumes[i];
+    if (!c.sweepable) {
+      fmt::print("  volume {} '{}': NOT SWEEPABLE: {}\n", c.volume, c.name, c.reason);
+      continue;
+    }
+    std::string link;
+    for (const LinkingFace& l : c.linking) {
+      if (!link.empty()) link += ' ';
+      link += face_text(cls.topology, l.face);
+    }
+    fmt::print("  volume {} '{}': source {}, target {}, linking {}; {} layers{}{}\n", c.volume, c.name,
+               face_text(cls.topology, c.source), face_text(cls.topology, c.target), link, cls.layers[i],
+               c.chosen_by_user ? " (faces chosen by the spec)" : "",
+               c.candidates > 1 ? fmt::format(" ({} possible pairs)", c.candidates) : "");
+  }
+}
+
+void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec_path, bool from_json) {
+  const fs::path out_path(a.output);
+  const Stopwatch read_clock;
+  CadSweepSpec spec;
+  if (from_json)
+    spec = read_cad_sweep_spec(spec_path);
+  else
+    spec.file = a.spec;
+  auto given = [&](const char* name) { return sub.count(name) > 0; };
+  if (given("--projection")) spec.projection = parse_projection_method(a.projection);
+  if (given("--layers")) {
+    if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
+    spec.layers = a.layers;
+    for (auto& [k, v] : spec.volumes) v.layers = 0;
+  }
+  if (given("--size")) {
+    if (!(a.size > 0.0))
+      throw CliError(fmt::format("--size must be a positive element size, got {}", a.size));
+    spec.size = a.size;
+  }
+  if (given("--layers-method") || given("--twist"))
+    throw CliError("--layers-method and --twist apply to a spec with a path, not to a CAD sweep");
+  const double read_seconds = read_clock.seconds();
+#ifndef RIGIDSWEEP_HAVE_GMSH
+  (void)read_seconds;
+  (void)out_path;
+  throw InvalidInputError(fmt::format(
+      "{}: sweeping a CAD file needs the Gmsh module, and this build has none (rebuild with the Gmsh SDK, "
+      "RIGIDSWEEP_WITH_GMSH)",
+      spec.file));
+#else
+  if (a.dry_run) {
+    const CadClassification cls = classify_cad(spec);
+    fmt::print("rigidsweep sweep --dry-run: {}\n", spec.file);
+    print_classification(cls);
+    if (!a.report.empty()) {
+      StagedOutputs staged;
+      staged.write(a.report, [&](const fs::path& p) {
+        AtomicFile f(p);
+        f.stream() << cad_classification_json(cls);
+        f.commit();
+      });
+      staged.commit_all();
+    }
+    for (const CadVolumeClass& c : cls.volumes)
+      if (!c.sweepable)
+        throw InvalidInputError(
+            fmt::format("{}: volume {} ('{}') cannot be swept: {}", spec.file, c.volume, c.name, c.reason));
+    return;
+  }
+  spec.deform.on_iteration = [](const IterationInfo&) { return !interrupt_requested(); };
+  spec.untangle.should_continue = [](const UntangleProgress&) { return !interrupt_requested(); };
+  CadSweepResult result;
+  try {
+    result = sweep_cad(spec);
+  } catch (const Error&) {
+    throw_if_interrupted();
+    throw;
+  }
+  throw_if_interrupted();
+  const QualityReport quality = hex_quality_report(result.mesh);
+  if (quality.n_inverted > 0)
+    throw NoValidResultError(fmt::format("{} hexes are inverted; nothing was written", quality.n_inverted),
+                             quality.worst.empty() ? -1 : quality.worst.front().id);
+  const Stopwatch write_clock;
+  StagedOutputs staged;
+  MeshWriteOptions write_options;
+  write_options.msh_version = a.msh_version;
+  write_options.binary = a.binary;
+  staged.write(out_path, [&](const fs::path& p) { write_hex_mesh(p, result.mesh, write_options); });
+  double write_seconds = write_clock.seconds();
+  if (!a.report.empty()) {
+    SweepReportContext context;
+    context.version = RIGIDSWEEP_VERSION;
+    context.spec_file = from_json ? a.spec : "";
+    context.output_file = a.output;
+    context.read_seconds = read_seconds;
+    context.write_seconds = write_seconds;
+    context.quality = &quality;
+    staged.write(a.report, [&](const fs::path& p) { write_cad_sweep_report(p, spec, result, context); });
+  }
+  throw_if_interrupted();
+  staged.commit_all();
+  write_seconds = write_clock.seconds();
+  if (a.quiet) return;
+  fmt::print("rigidsweep sweep: {}\n", spec.file);
+  print_classification(result.classification);
+  for (const CadVolumeReport& v : result.volumes)
+    fmt::print("  volume '{}'  {} quads ({}) x {} layers = {} hexes; projection {}; min SJ {}\n",
+               v.classification.name, v.source_quads, v.source_mesh, v.layers, v.hexes,
+               stage_line(v.projection), short_number(v.min_scaled_jacobian));
+  fmt::print("  hexes         {} hexes, {} nodes, inverted {}\n", result.mesh.n_hexes(),
+             result.mesh.n_nodes(), quality.n_inverted);
+  fmt::print("  quality       scaled Jacobian min {} mean {}", short_number(quality.scaled_jacobian.min),
+             short_number(quality.scaled_jacobian.mean));
+  for (const ThresholdCount& t : quality.below) fmt::print(", < {:g}: {}", t.threshold, t.count);
+  fmt::print("\n");
+  if (!quality.worst.empty()) {
+    const WorstElement& w = quality.worst.front();
+    const Index b = result.mesh.block.empty() ? 0 : result.mesh.block[static_cast<std::size_t>(w.id)];
+    fmt::print("  worst hex     {} (volume '{}', layer {}) at ({:.4g}, {:.4g}, {:.4g}), SJ {}\n", w.id,
+               result.classification.volumes[static_cast<std::size_t>(b)].name, w.layer, w.centroid.x(),
+               w.centroid.y(), w.centroid.z(), short_number(w.scaled_jacobian));
+  }
+  const CadSweepTimes& t = result.times;
+  fmt::print(
+      "  time          import {:.3f} s, classify {:.3f} s, surface mesh {:.3f} s, linking {:.3f} s, project "
+      "{:.3f} s, layers {:.3f} s, hexes {:.3f} s, check {:.3f} s, write {:.3f} s ({:.0f}% inside Gmsh)\n",
+      t.import, t.classify, t.surface_meshing, t.linking, t.projection, t.layers, t.assembly, t.check,
+      write_seconds, t.total > 0.0 ? 100.0 * t.in_gmsh / t.total : 0.0);
+  for (const std::string& n : result.notes) fmt::print("  note          {}\n", n);
+  fmt::print("  wrote         {}{}\n", a.output, a.report.empty() ? "" : ", " + a.report);
+#endif
+}
+
 void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   // ---- what can be checked before reading anything ---------------------------------------------
   const fs::path spec_path(a.spec), out_path(a.output);
-  const MeshFormat format = format_from_path(out_path);
+  if (a.output.empty() && !a.dry_run) throw CliError("--output is required (unless --dry-run)");
+  const MeshFormat format = a.output.empty() ? MeshFormat::msh : format_from_path(out_path);
   if (format == MeshFormat::obj || format == MeshFormat::off || format == MeshFormat::svg)
     throw CliError(
         fmt::format("cannot write a hex mesh to '{}': use .msh, .vtu, .vtk, .inp or .exo", a.output));
   if (a.msh_version != 22 && a.msh_version != 41)
     throw CliError(fmt::format("--msh-version must be 22 or 41, got {}", a.msh_version));
   if (a.binary && format != MeshFormat::msh) throw CliError("--binary applies to .msh output only");
-  check_output_path(out_path, "output mesh");
+  if (!a.output.empty()) check_output_path(out_path, "output mesh");
   if (!a.report.empty()) check_output_path(a.report, "report");
   check_distinct_outputs({out_path, fs::path(a.report)});
   for (const fs::path& p : {out_path, fs::path(a.report)}) {
@@ -139,6 +307,16 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
     if (!p.empty() && fs::exists(spec_path, ec) && fs::equivalent(p, spec_path, ec))
       throw CliError(fmt::format("'{}' is both the spec and an output", p.string()));
   }
+
+  // ---- a CAD file, or a spec naming one: the CAD sweep ------------------------------------------
+  const bool cad_file = is_cad_file(spec_path);
+  if (cad_file || spec_names_geometry(read_spec_text(spec_path), a.spec)) {
+    run_cad_sweep(sub, a, spec_path, !cad_file);
+    return;
+  }
+  if (a.dry_run)
+    throw CliError("--dry-run applies to a CAD sweep (a .step file, or a spec with \"geometry\")");
+  if (given_size(sub)) throw CliError("--size applies to a CAD sweep; a spec's source has its own \"size\"");
 
   // ---- inputs -------------------------------------------------------------------------------------
   const Stopwatch read_clock;
@@ -217,16 +395,28 @@ void add_sweep_command(CLI::App& app) {
   args->projection = to_string(ProjectionMethod::paper);
   args->layers_method = to_string(LayersMethod::automatic);
   CLI::App* sub = app.add_subcommand(
-      "sweep", "Build an all-hex mesh by sweeping a quad source face onto a target outline along a path.");
+      "sweep",
+      "Build an all-hex mesh by sweeping: a CAD file (STEP, IGES, BREP) with its source, target and linking "
+      "faces found per volume, or a spec of a quad source face, a target outline and a path.");
   sub->footer(
       "\nThe spec (JSON) names the source face (\"mesh\": a quad mesh file, or \"loops\" + \"size\" meshed\n"
       "with Gmsh), the target outline (\"loops\" or \"mesh\"), the path (extrude | revolve | guide,\n"
       "\"layers\", \"twist_deg\") and the methods; see docs/SWEEP.md.\n"
-      "Example: rigidsweep sweep examples/sweep_circle_to_square.json -o hexes.msh --report sweep.json");
-  sub->add_option("SPEC", args->spec, "Sweep spec (JSON)")->required()->type_name("FILE");
-  sub->add_option("-o,--output", args->output, "Hex mesh (.msh .vtu .vtk .inp .exo; format by extension)")
+      "A CAD file (.step .stp .iges .igs .brep), or a spec with \"geometry\": {\"file\": ...}, is swept "
+      "volume\n"
+      "by volume: the source/target pair is found automatically (or named per volume in the spec), the\n"
+      "source face is meshed with Gmsh, projected onto the target, and layers follow the linking faces;\n"
+      "see docs/CAD_SWEEP.md. --dry-run prints what was found per volume and writes nothing.\n"
+      "Examples: rigidsweep sweep examples/sweep_circle_to_square.json -o hexes.msh --report sweep.json\n"
+      "          rigidsweep sweep examples/cad/loft_circle_square.step -o loft.msh --size 0.05");
+  sub->add_option("SPEC", args->spec, "Sweep spec (JSON), or a CAD file (.step .stp .iges .igs .brep)")
       ->required()
       ->type_name("FILE");
+  sub->add_option("-o,--output", args->output,
+                  "Hex mesh (.msh .vtu .vtk .inp .exo; format by extension); required unless --dry-run")
+      ->type_name("FILE");
+  sub->add_flag("--dry-run", args->dry_run,
+                "CAD sweep: print each volume's source, target, linking faces and layers; mesh nothing");
   sub->add_option("--report", args->report, "Write a JSON report (corners, stages, quality, times)")
       ->type_name("FILE");
   const auto group = "Overrides of the spec";
@@ -234,7 +424,10 @@ void add_sweep_command(CLI::App& app) {
       ->group(group);
   sub->add_option("--layers-method", args->layers_method, "auto | linear | affine_blend | deform")
       ->group(group);
-  sub->add_option("--layers", args->layers, "Number of layers (uniform)")->group(group);
+  sub->add_option("--layers", args->layers, "Number of layers (uniform); CAD: of every volume")->group(group);
+  sub->add_option("--size", args->size,
+                  "CAD sweep: element size (default: the model's bounding-box diagonal / 30)")
+      ->group(group);
   sub->add_option("--twist", args->twist_deg, "Twist of the section along the path, degrees")->group(group);
   const auto out_group = "Output";
   sub->add_option("--msh-version", args->msh_version, "MSH version of .msh output: 41 or 22")

@@ -435,4 +435,149 @@ void write_sweep_report(const std::filesystem::path& path, const SweepSpec& spec
   f.commit();
 }
 
+namespace {
+
+std::string tag_or_name(const JsonReader& r, const Json& v, const std::string& p) {
+  if (v.is_number_integer()) return std::to_string(get_int(r, v, p, 1));
+  const std::string s = r.get_string(v, p);
+  if (s.empty()) r.fail(p, "names no face (an empty string)");
+  return s;
+}
+
+OJson classification_json(const CadClassification& cls) {
+  OJson vols = OJson::array();
+  for (std::size_t i = 0; i < cls.volumes.size(); ++i) {
+    const CadVolumeClass& c = cls.volumes[i];
+    OJson v = {{"volume", c.volume}, {"name", c.name}, {"sweepable", c.sweepable}};
+    if (!c.sweepable) {
+      v["reason"] = c.reason;
+    } else {
+      v["source"] = c.source;
+      v["target"] = c.target;
+      OJson link = OJson::array();
+      for (const LinkingFace& l : c.linking) link.push_back(l.face);
+      v["linking"] = std::move(link);
+      v["layers"] = i < cls.layers.size() ? cls.layers[i] : 0;
+      v["chosen_by_user"] = c.chosen_by_user;
+      v["candidate_pairs"] = c.candidates;
+    }
+    vols.push_back(std::move(v));
+  }
+  OJson faces = OJson::array();
+  for (const auto& [tag, f] : cls.topology.faces)
+    faces.push_back({{"face", tag},
+                     {"name", f.name},
+                     {"type", f.type},
+                     {"loops", f.loops.size()},
+                     {"area", number(f.area)}});
+  return {{"file", cls.topology.file},
+          {"model_size", number(cls.topology.model_size)},
+          {"size", number(cls.size)},
+          {"volumes", std::move(vols)},
+          {"faces", std::move(faces)}};
+}
+
+}  // namespace
+
+bool spec_names_geometry(std::string_view json_text, const std::string& file_name) {
+  const JsonDoc doc = config_detail::parse_json(json_text, file_name);
+  return doc.root.is_object() && doc.root.contains("geometry");
+}
+
+CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string& file_name,
+                                  const std::filesystem::path& base_dir) {
+  const JsonDoc doc = config_detail::parse_json(json_text, file_name);
+  const JsonReader r(doc);
+  const Json& root = doc.root;
+  r.expect_object(
+      root, "", {"description", "geometry", "size", "layers", "volumes", "projection", "deform", "untangle"});
+  if (!root.contains("geometry")) r.fail("", "missing key \"geometry\"");
+  CadSweepSpec s;
+  if (root.contains("description")) (void)r.get_string(root["description"], "/description");
+  const Json& g = root["geometry"];
+  r.expect_object(g, "/geometry", {"file"});
+  if (!g.contains("file")) r.fail("/geometry", "missing key \"file\" (a .step, .iges or .brep file)");
+  std::filesystem::path file = r.get_string(g["file"], "/geometry/file");
+  if (file.empty()) r.fail("/geometry/file", "the file name is empty");
+  if (file.is_relative()) file = base_dir / file;
+  s.file = file.string();
+  if (root.contains("size")) {
+    s.size = r.get_double(root["size"], "/size");
+    if (!(s.size > 0.0)) r.fail("/size", fmt::format("must be a positive element size, got {}", s.size));
+  }
+  if (root.contains("layers")) s.layers = get_int(r, root["layers"], "/layers", 1);
+  if (root.contains("volumes")) {
+    const Json& vs = root["volumes"];
+    if (!vs.is_object())
+      r.fail("/volumes", "must be an object of volume (tag or name) -> {\"source\", \"target\", \"layers\"}");
+    for (const auto& [key, value] : vs.items()) {
+      const std::string vp = child_pointer("/volumes", key);
+      r.expect_object(value, vp, {"source", "target", "layers"});
+      CadVolumeChoice c;
+      if (value.contains("source")) c.source = tag_or_name(r, value["source"], child_pointer(vp, "source"));
+      if (value.contains("target")) c.target = tag_or_name(r, value["target"], child_pointer(vp, "target"));
+      if (value.contains("layers")) c.layers = get_int(r, value["layers"], child_pointer(vp, "layers"), 1);
+      s.volumes[key] = c;
+    }
+  }
+  if (root.contains("projection"))
+    s.projection = get_enum(r, root["projection"], "/projection", parse_projection_method);
+  if (root.contains("deform")) config_detail::apply_deform_options(r, root["deform"], "/deform", s.deform);
+  if (root.contains("untangle")) parse_untangle(r, root["untangle"], "/untangle", s.untangle);
+  with_location(doc, "", [&] { check_cad_spec(s); });
+  return s;
+}
+
+CadSweepSpec read_cad_sweep_spec(const std::filesystem::path& path) {
+  const std::string text = config_detail::read_text_file(path);
+  return parse_cad_sweep_spec(text, path.string(), path.parent_path());
+}
+
+std::string cad_classification_json(const CadClassification& cls) {
+  return classification_json(cls).dump(2) + "\n";
+}
+
+std::string cad_sweep_report_json(const CadSweepSpec& spec, const CadSweepResult& res,
+                                  const SweepReportContext& ctx) {
+  OJson j = OJson::object();
+  if (!ctx.version.empty()) j["version"] = ctx.version;
+  j["geometry"] = spec.file;
+  if (!ctx.spec_file.empty()) j["spec"] = ctx.spec_file;
+  if (!ctx.output_file.empty()) j["output"] = ctx.output_file;
+  j["classification"] = classification_json(res.classification);
+  OJson vols = OJson::array();
+  for (const CadVolumeReport& v : res.volumes)
+    vols.push_back({{"volume", v.classification.volume},
+                    {"name", v.classification.name},
+                    {"source", v.classification.source},
+                    {"target", v.classification.target},
+                    {"source_mesh", v.source_mesh},
+                    {"source_quads", v.source_quads},
+                    {"layers", v.layers},
+                    {"hexes", v.hexes},
+                    {"projection", stage_json(v.projection)},
+                    {"min_scaled_jacobian", number(v.min_scaled_jacobian)},
+                    {"worst_hex", v.worst_hex}});
+  j["volumes"] = std::move(vols);
+  j["hexes"] = {{"nodes", res.mesh.n_nodes()}, {"hexes", res.mesh.n_hexes()}};
+  const CadSweepTimes& t = res.times;
+  j["times"] = {{"read", number(ctx.read_seconds)}, {"import", number(t.import)},
+                {"classify", number(t.classify)},   {"surface_meshing", number(t.surface_meshing)},
+                {"linking", number(t.linking)},     {"projection", number(t.projection)},
+                {"layers", number(t.layers)},       {"assembly", number(t.assembly)},
+                {"check", number(t.check)},         {"in_gmsh", number(t.in_gmsh)},
+                {"sweep_total", number(t.total)},   {"write", number(ctx.write_seconds)}};
+  j["notes"] = res.notes;
+  if (ctx.quality) j["quality"] = config_detail::quality_report_to_json(*ctx.quality);
+  return j.dump(2) + "\n";
+}
+
+void write_cad_sweep_report(const std::filesystem::path& path, const CadSweepSpec& spec,
+                            const CadSweepResult& result, const SweepReportContext& context) {
+  const std::string text = cad_sweep_report_json(spec, result, context);
+  AtomicFile f(path);
+  f.stream() << text;
+  f.commit();
+}
+
 }  // namespace rigidsweep

@@ -10,26 +10,12 @@
 #include <rigidsweep/sweep/outline_mesher.hpp>
 #include <unordered_map>
 
+#include "gmsh_session.hpp"
+
 namespace rigidsweep {
 namespace {
 
-std::mutex gmsh_mutex;
-
-/// Finalises Gmsh however the meshing ends.
-struct GmshSession {
-  GmshSession() {
-    gmsh::initialize(0, nullptr, /*readConfigFiles=*/false);
-    gmsh::option::setNumber("General.Terminal", 0);
-    gmsh::option::setNumber("General.Verbosity", 0);
-  }
-  ~GmshSession() {
-    try {
-      gmsh::finalize();
-    } catch (...) {
-      // Nothing sensible to do while unwinding.
-    }
-  }
-};
+using gmsh_detail::GmshSession;
 
 PolyMesh2 run_gmsh(const std::vector<Loop2>& loops, double size) {
   GmshSession session;
@@ -100,7 +86,7 @@ PolyMesh2 mesh_outline_quads(const std::vector<Loop2>& loops, double size) {
     throw InvalidInputError(fmt::format(
         "source.size {} is tiny for an outline of diagonal {} (more than 10^8 elements); use a larger size",
         size, diag));
-  std::lock_guard<std::mutex> lock(gmsh_mutex);
+  std::lock_guard<std::mutex> lock(gmsh_detail::gmsh_mutex());
   PolyMesh2 m;
   try {
     m = run_gmsh(oriented_outline(loops), size);

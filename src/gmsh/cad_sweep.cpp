@@ -1,0 +1,981 @@
+// The CAD sweep (docs/CAD_SWEEP.md): read, classify, make the layer counts agree, mesh the source
+// faces (Gmsh), place the curves' nodes and the linking faces' structured grids on the CAD, project
+// each source mesh onto its target face (the seed's method, in a common plane), fill the interior
+// layers, assemble the hexes and their groups, check them.
+#include <fmt/format.h>
+#include <gmsh.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/sweep/cad_sweep.hpp>
+#include <set>
+#include <unordered_map>
+
+#include "cad_model.hpp"
+#include "gmsh_session.hpp"
+#include "util/disjoint_sets.hpp"
+#include "util/index.hpp"
+#include "util/stopwatch.hpp"
+
+namespace rigidsweep {
+
+using gmsh_detail::GmshClock;
+using util::sz;
+
+namespace {
+
+/// Nodes of the whole mesh, with the CAD entity each lies on (dim, tag).
+struct NodeStore {
+  std::vector<Vec3> x;
+  Index add(const Vec3& p) {
+    x.push_back(p);
+    return static_cast<Index>(x.size() - 1);
+  }
+};
+
+/// Arc length of a CAD curve, sampled, to place nodes at length fractions.
+struct ArcLength {
+  double t0 = 0.0, t1 = 1.0;
+  std::vector<double> t, s;  // s normalised to [0, 1]
+  double length = 0.0;
+  double param_at(double frac) const {
+    frac = std::clamp(frac, 0.0, 1.0);
+    auto it = std::lower_bound(s.begin(), s.end(), frac);
+    if (it == s.begin()) return t.front();
+    if (it == s.end()) return t.back();
+    const std::size_t k = static_cast<std::size_t>(it - s.begin());
+    const double w = s[k] > s[k - 1] ? (frac - s[k - 1]) / (s[k] - s[k - 1]) : 0.0;
+    return t[k - 1] + w * (t[k] - t[k - 1]);
+  }
+};
+
+/// A cap (source or target face) mesh: global node ids and quads over them.
+struct CapMesh {
+  std::vector<Index> nodes;  // local -> global
+  std::vector<Quad> quads;   // local indices
+  std::string from;
+};
+
+struct Frame {
+  Vec3 o, e1, e2, n;
+  Vec2 to2(const Vec3& p) const { return Vec2((p - o).dot(e1), (p - o).dot(e2)); }
+  Vec3 to3(const Vec2& q) const { return o + q.x() * e1 + q.y() * e2; }
+};
+
+/// Best-fit plane of the points, its normal along `dir`.
+Frame plane_frame(const std::vector<Vec3>& pts, const Vec3& dir) {
+  Frame f;
+  f.o = Vec3::Zero();
+  for (const Vec3& p : pts) f.o += p;
+  f.o /= static_cast<double>(pts.size());
+  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  for (const Vec3& p : pts) c += (p - f.o) * (p - f.o).transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(c, Eigen::ComputeFullU);
+  f.n = svd.matrixU().col(2);
+  if (f.n.dot(dir) < 0.0) f.n = -f.n;
+  f.e1 = svd.matrixU().col(0);
+  f.e1 = (f.e1 - f.e1.dot(f.n) * f.n).normalized();
+  f.e2 = f.n.cross(f.e1);
+  return f;
+}
+
+class CadSweeper {
+public:
+  CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadSweepResult& result, GmshClock& clock)
+      : spec_(spec), cls_(cls), res_(result), clock_(clock), topo_(cls.topology) {}
+
+  void run();
+
+private:
+  const CadSweepSpec& spec_;
+  CadClassification& cls_;
+  CadSweepResult& res_;
+  GmshClock& clock_;
+  const CadTopology& topo_;
+  NodeStore nodes_;
+  std::map<int, Index> vertex_node_;
+  std::map<int, std::vector<Index>> curve_nodes_;  // in the curve's own direction, ends included
+  std::map<int, ArcLength> arcs_;
+  std::map<int, CapMesh> caps_;
+  struct Grid {
+    Index m = 0, L = 0;
+    std::vector<Index> ids;  // (L + 1) rows of (m + 1)
+  };
+  std::map<int, Grid> grids_;
+  std::unordered_map<std::size_t, std::size_t> gmsh_node_;  // Gmsh tag -> our index + 1
+
+  Index vertex_node(int v) {
+    auto it = vertex_node_.find(v);
+    if (it != vertex_node_.end()) return it->second;
+    std::vector<double> x;
+    gmsh::model::getValue(0, v, {}, x);
+    const Index id = nodes_.add(Vec3(x[0], x[1], x[2]));
+    vertex_node_[v] = id;
+    return id;
+  }
+
+  const ArcLength& arc(int c) {
+    auto it = arcs_.find(c);
+    if (it != arcs_.end()) return it->second;
+    ArcLength a;
+    std::vector<double> lo, hi;
+    gmsh::model::getParametrizationBounds(1, c, lo, hi);
+    a.t0 = lo[0];
+    a.t1 = hi[0];
+    const int n = 256;
+    std::vector<double> ts(n + 1), xs;
+    for (int k = 0; k <= n; ++k) ts[sz(k)] = a.t0 + (a.t1 - a.t0) * k / n;
+    clock_.time([&] { gmsh::model::getValue(1, c, ts, xs); });
+    a.t = ts;
+    a.s.assign(sz(n + 1), 0.0);
+    for (int k = 1; k <= n; ++k) {
+      const Vec3 p(xs[sz(3 * k)], xs[sz(3 * k + 1)], xs[sz(3 * k + 2)]);
+      const Vec3 q(xs[sz(3 * k - 3)], xs[sz(3 * k - 2)], xs[sz(3 * k - 1)]);
+      a.s[sz(k)] = a.s[sz(k - 1)] + (p - q).norm();
+    }
+    a.length = a.s.back();
+    for (double& s : a.s) s = a.length > 0.0 ? s / a.length : 0.0;
+    return arcs_[c] = a;
+  }
+
+  /// Nodes along a run of curves in the run's direction (joints once).
+  std::vector<Index> chain(const CadLoop& run) const {
+    std::vector<Index> out;
+    for (const CadLoopCurve& c : run) {
+      const std::vector<Index>& n = curve_nodes_.at(c.curve);
+      std::vector<Index> seg(n);
+      if (c.reversed) std::reverse(seg.begin(), seg.end());
+      out.insert(out.end(), out.empty() ? seg.begin() : seg.begin() + 1, seg.end());
+    }
+    return out;
+  }
+
+  bool has_nodes(const CadLoop& run) const {
+    for (const CadLoopCurve& c : run)
+      if (!curve_nodes_.count(c.curve)) return false;
+    return true;
+  }
+
+  /// Places nodes on curve c (own direction) at the given fractions of its arc length
+  /// (first 0, last 1: the end vertices).
+  void place_on_curve(int c, const std::vector<double>& fracs) {
+    const CadCurve& cc = topo_.curves.at(c);
+    const ArcLength& a = arc(c);
+    std::vector<double> ts;
+    for (std::size_t k = 1; k + 1 < fracs.size(); ++k) ts.push_back(a.param_at(fracs[k]));
+    std::vector<double> xs;
+    if (!ts.empty()) clock_.time([&] { gmsh::model::getValue(1, c, ts, xs); });
+    std::vector<Index> ids{vertex_node(cc.start_vertex)};
+    for (std::size_t k = 0; k < ts.size(); ++k)
+      ids.push_back(nodes_.add(Vec3(xs[3 * k], xs[3 * k + 1], xs[3 * k + 2])));
+    ids.push_back(vertex_node(cc.end_vertex));
+    curve_nodes_[c] = std::move(ids);
+  }
+
+  /// Nodes on a run (in run direction) at the given fractions of its total length; interior joints
+  /// of the run take the nearest fraction (moved onto them).
+  void place_on_run(const CadLoop& run, std::vector<double> fracs, const std::string& what) {
+    std::vector<double> joint{0.0};
+    double total = 0.0;
+    for (const CadLoopCurve& c : run) total += arc(c.curve).length;
+    for (const CadLoopCurve& c : run) joint.push_back(joint.back() + arc(c.curve).length / total);
+    joint.back() = 1.0;
+    const std::size_t m = fracs.size() - 1;
+    if (m < run.size())
+      throw NoValidResultError(fmt::format(
+          "{}: {} curves but only {} element edges along them; use a smaller size", what, run.size(), m));
+    // Snap: piecewise-linear map with each interior joint at the nearest free node.
+    std::vector<std::pair<double, double>> bp{{0.0, 0.0}};
+    std::size_t last = 0;
+    for (std::size_t j = 1; j + 1 < joint.size(); ++j) {
+      std::size_t best = last + 1;
+      for (std::size_t k = last + 1; k + (joint.size() - 1 - j) <= m; ++k)
+        if (std::abs(fracs[k] - joint[j]) < std::abs(fracs[best] - joint[j])) best = k;
+      bp.push_back({fracs[best], joint[j]});
+      last = best;
+    }
+    bp.push_back({1.0, 1.0});
+    for (double& f : fracs) {
+      std::size_t k = 1;
+      while (k + 1 < bp.size() && f > bp[k].first) ++k;
+      const auto [a0, b0] = bp[k - 1];
+      const auto [a1, b1] = bp[k];
+      f = a1 > a0 ? b0 + (f - a0) / (a1 - a0) * (b1 - b0) : b0;
+    }
+    for (std::size_t j = 0; j < run.size(); ++j) {
+      std::vector<double> local;
+      for (double f : fracs)
+        if (f >= joint[j] - 1e-12 && f <= joint[j + 1] + 1e-12)
+          local.push_back(std::clamp((f - joint[j]) / (joint[j + 1] - joint[j]), 0.0, 1.0));
+      if (run[j].reversed) {
+        std::reverse(local.begin(), local.end());
+        for (double& f : local) f = 1.0 - f;
+      }
+      local.front() = 0.0;
+      local.back() = 1.0;
+      if (curve_nodes_.count(run[j].curve)) {
+        if (curve_nodes_[run[j].curve].size() != local.size())
+          throw NoValidResultError(fmt::format(
+              "{}: curve {} already has {} nodes from another face, this face needs {}; the meshes of the "
+              "faces around it cannot agree",
+              what, run[j].curve, curve_nodes_[run[j].curve].size(), local.size()));
+        continue;
+      }
+      place_on_curve(run[j].curve, local);
+    }
+  }
+
+  std::vector<double> fractions(const std::vector<Index>& ids) const {
+    std::vector<double> f{0.0};
+    for (std::size_t k = 1; k < ids.size(); ++k)
+      f.push_back(f.back() + (nodes_.x[sz(ids[k])] - nodes_.x[sz(ids[k - 1])]).norm());
+    for (double& v : f) v /= f.back() > 0.0 ? f.back() : 1.0;
+    return f;
+  }
+
+  void mesh_sources(const std::vector<int>& faces, double size);
+  void side_runs(const CadVolumeClass& c, Index L);
+  void linking_grid(const LinkingFace& l, Index L, const std::string& vol);
+  void sweep_volume(std::size_t vi);
+};
+
+void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
+  if (faces.empty()) return;
+  gmsh::vectorpair all;
+  gmsh::model::getEntities(all);
+  gmsh::model::setVisibility(all, 0);
+  gmsh::vectorpair shown;
+  for (int f : faces) shown.push_back({2, f});
+  gmsh::model::setVisibility(shown, 1, /*recursive=*/true);
+  gmsh::option::setNumber("Mesh.MeshOnlyVisible", 1);
+  gmsh::option::setNumber("Mesh.Algorithm", 6);
+  gmsh::option::setNumber("Mesh.RecombineAll", 1);
+  gmsh::option::setNumber("Mesh.RecombinationAlgorithm", 1);
+  gmsh::option::setNumber("Mesh.SubdivisionAlgorithm", 1);
+  // The subdivision halves every element: ask Gmsh for twice the size.
+  gmsh::option::setNumber("Mesh.MeshSizeMax", 2.0 * size);
+  gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 12);
+  try {
+    clock_.time([&] { gmsh::model::mesh::generate(2); });
+  } catch (const std::string& e) {
+    throw NoValidResultError(fmt::format("{}: meshing the source faces (Gmsh) failed: {}", topo_.file, e));
+  }
+  for (int f : faces) {
+    std::vector<std::size_t> tags;
+    std::vector<double> coord, param;
+    gmsh::model::mesh::getNodes(tags, coord, param, 2, f, /*includeBoundary=*/true, false);
+    for (std::size_t k = 0; k < tags.size(); ++k)
+      if (!gmsh_node_.count(tags[k]))
+        gmsh_node_[tags[k]] = sz(nodes_.add(Vec3(coord[3 * k], coord[3 * k + 1], coord[3 * k + 2]))) + 1;
+  }
+  const auto ours = [&](std::size_t t) { return static_cast<Index>(gmsh_node_.at(t) - 1); };
+  // Vertex nodes, then each curve's nodes sorted along it.
+  std::set<int> curves;
+  for (int f : faces)
+    for (const CadLoop& l : topo_.faces.at(f).loops)
+      for (const CadLoopCurve& c : l) curves.insert(c.curve);
+  for (int c : curves) {
+    const CadCurve& cc = topo_.curves.at(c);
+    for (int v : {cc.start_vertex, cc.end_vertex}) {
+      if (vertex_node_.count(v)) continue;
+      std::vector<std::size_t> vt;
+      std::vector<double> vx, vp;
+      gmsh::model::mesh::getNodes(vt, vx, vp, 0, v, false, false);
+      if (vt.empty())
+        throw NoValidResultError(fmt::format("{}: Gmsh left CAD vertex {} without a node", topo_.file, v));
+      vertex_node_[v] = ours(vt[0]);
+    }
+    std::vector<std::size_t> ct;
+    std::vector<double> cx, cp;
+    gmsh::model::mesh::getNodes(ct, cx, cp, 1, c, false, false);
+    std::vector<double> t;
+    if (!ct.empty()) clock_.time([&] { gmsh::model::getParametrization(1, c, cx, t); });
+    std::vector<std::size_t> order(ct.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
+    std::vector<Index> ids{vertex_node_.at(cc.start_vertex)};
+    for (std::size_t k : order) ids.push_back(ours(ct[k]));
+    ids.push_back(vertex_node_.at(cc.end_vertex));
+    curve_nodes_[c] = std::move(ids);
+  }
+  for (int f : faces) {
+    std::vector<std::size_t> et, en;
+    gmsh::model::mesh::getElementsByType(2, et, en, f);
+    if (!et.empty())
+      throw NoValidResultError(
+          fmt::format("{}: Gmsh left {} triangles on source face {}; the sweep needs quads only", topo_.file,
+                      et.size(), f));
+    gmsh::model::mesh::getElementsByType(3, et, en, f);
+    if (et.empty())
+      throw NoValidResultError(fmt::format("{}: Gmsh made no quads on source face {}", topo_.file, f));
+    CapMesh cap;
+    cap.from = "meshed";
+    std::unordered_map<Index, Index> local;
+    for (std::size_t e = 0; e < et.size(); ++e) {
+      Quad q;
+      for (int k = 0; k < 4; ++k) {
+        const Index g = ours(en[4 * e + sz(k)]);
+        auto [it, fresh] = local.try_emplace(g, static_cast<Index>(cap.nodes.size()));
+        if (fresh) cap.nodes.push_back(g);
+        q[sz(k)] = it->second;
+      }
+      cap.quads.push_back(q);
+    }
+    caps_[f] = std::move(cap);
+  }
+}
+
+void CadSweeper::side_runs(const CadVolumeClass& c, Index L) {
+  for (const LinkingFace& l : c.linking)
+    for (const CadLoop* run : {&l.right, &l.left}) {
+      // Split L segments over the run's curves by length, at least one each.
+      double total = 0.0;
+      for (const CadLoopCurve& k : *run) total += arc(k.curve).length;
+      std::vector<Index> segs;
+      Index used = 0;
+      for (std::size_t j = 0; j < run->size(); ++j) {
+        Index s = j + 1 == run->size()
+                      ? L - used
+                      : std::max<Index>(
+                            1, static_cast<Index>(std::lround(L * arc((*run)[j].curve).length / total)));
+        segs.push_back(s);
+        used += s;
+      }
+      if (L < static_cast<Index>(run->size()) || segs.back() < 1)
+        throw NoValidResultError(
+            fmt::format("volume '{}': {} layers cannot cover the {} curves of a side of face {}", c.name, L,
+                        run->size(), l.face));
+      for (std::size_t j = 0; j < run->size(); ++j) {
+        const int cv = (*run)[j].curve;
+        if (curve_nodes_.count(cv)) {
+          if (static_cast<Index>(curve_nodes_[cv].size()) != segs[j] + 1)
+            throw InvalidInputError(
+                fmt::format("volume '{}': curve {} (a side of face {}) has {} segments from a neighbouring "
+                            "volume but needs "
+                            "{}: the layer counts of the volumes meeting there disagree",
+                            c.name, cv, l.face, curve_nodes_[cv].size() - 1, segs[j]));
+          continue;
+        }
+        std::vector<double> f;
+        for (Index k = 0; k <= segs[j]; ++k) f.push_back(static_cast<double>(k) / segs[j]);
+        place_on_curve(cv, f);
+      }
+    }
+}
+
+void CadSweeper::linking_grid(const LinkingFace& l, Index L, const std::string& vol) {
+  if (grids_.count(l.face)) return;
+  const std::string what = fmt::format("volume '{}', linking face {}", vol, l.face);
+  const std::vector<Index> bottom = chain(l.bottom);
+  const Index m = static_cast<Index>(bottom.size()) - 1;
+  CadLoop top_rev;
+  for (auto it = l.top.rbegin(); it != l.top.rend(); ++it) top_rev.push_back({it->curve, !it->reversed});
+  // A closed curve's direction in a loop cannot be read from its end points, and Gmsh's signs are
+  // not reliable for them on periodic faces: run it the way that follows the bottom (nearer).
+  if (top_rev.size() == 1 &&
+      topo_.curves.at(top_rev[0].curve).start_vertex == topo_.curves.at(top_rev[0].curve).end_vertex) {
+    const int c = top_rev[0].curve;
+    const ArcLength& a = arc(c);
+    const std::vector<double> fb = fractions(bottom);
+    double d[2] = {0.0, 0.0};
+    for (int k = 1; k < 8; ++k) {
+      const double f = k / 8.0;
+      const std::size_t i = static_cast<std::size_t>(std::lower_bound(fb.begin(), fb.end(), f) - fb.begin());
+      const Vec3 b = nodes_.x[sz(bottom[std::min(i, bottom.size() - 1)])];
+      for (int dir = 0; dir < 2; ++dir)
+        d[dir] += (clock_.curve_point(c, a.param_at(dir ? 1.0 - f : f)) - b).norm();
+    }
+    top_rev[0].reversed = d[1] < d[0];
+  }
+  if (!has_nodes(top_rev)) place_on_run(top_rev, fractions(bottom), what);
+  const std::vector<Index> top = chain(top_rev);
+  const std::vector<Index> right = chain(l.right);
+  std::vector<Index> left = chain(l.left);
+  std::reverse(left.begin(), left.end());
+  if (static_cast<Index>(top.size()) != m + 1)
+    throw NoValidResultError(fmt::format("{}: {} nodes along the source side but {} along the target side",
+                                         what, m + 1, top.size()));
+  if (static_cast<Index>(right.size()) != L + 1 || static_cast<Index>(left.size()) != L + 1)
+    throw NoValidResultError(fmt::format("{}: its sides have {} and {} nodes, the volume {} layers", what,
+                                         left.size(), right.size(), L));
+  Grid g;
+  g.m = m;
+  g.L = L;
+  g.ids.assign(sz((m + 1) * (L + 1)), -1);
+  const auto at = [&](Index i, Index j) -> Index& { return g.ids[sz(j * (m + 1) + i)]; };
+  for (Index i = 0; i <= m; ++i) {
+    at(i, 0) = bottom[sz(i)];
+    at(i, L) = top[sz(i)];
+  }
+  for (Index j = 0; j <= L; ++j) {
+    at(0, j) = left[sz(j)];
+    at(m, j) = right[sz(j)];
+  }
+  if (m >= 2 && L >= 2) {
+    // Transfinite interpolation in the face's (u, v), unwrapped across a periodic seam.
+    std::vector<Index> ring;  // boundary in loop order: bottom, right, top reversed, left reversed
+    for (Index i = 0; i <= m; ++i) ring.push_back(at(i, 0));
+    for (Index j = 1; j <= L; ++j) ring.push_back(at(m, j));
+    for (Index i = m - 1; i >= 0; --i) ring.push_back(at(i, L));
+    for (Index j = L - 1; j >= 1; --j) ring.push_back(at(0, j));
+    std::vector<double> xyz, uv;
+    for (Index id : ring)
+      for (int k = 0; k < 3; ++k) xyz.push_back(nodes_.x[sz(id)][k]);
+    clock_.time([&] { gmsh::model::getParametrization(2, l.face, xyz, uv); });
+    std::vector<double> lo, hi;
+    gmsh::model::getParametrizationBounds(2, l.face, lo, hi);
+    double period[2] = {0.0, 0.0};
+    for (int d = 0; d < 2; ++d) {
+      // Periodic in this direction if the two ends of the parameter range meet.
+      std::vector<double> a{lo[0], lo[1]}, b{lo[0], lo[1]}, pa, pb;
+      a[sz(1 - d)] = b[sz(1 - d)] = 0.5 * (lo[sz(1 - d)] + hi[sz(1 - d)]);
+      a[sz(d)] = lo[sz(d)];
+      b[sz(d)] = hi[sz(d)];
+      gmsh::model::getValue(2, l.face, a, pa);
+      gmsh::model::getValue(2, l.face, b, pb);
+      if (std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]) < 1e-9 * topo_.model_size)
+        period[d] = hi[sz(d)] - lo[sz(d)];
+    }
+    std::vector<Vec2> p(ring.size());
+    for (std::size_t k = 0; k < ring.size(); ++k) {
+      p[k] = Vec2(uv[2 * k], uv[2 * k + 1]);
+      if (k == 0) continue;
+      for (int d = 0; d < 2; ++d)
+        if (period[d] > 0.0) p[k][d] -= period[d] * std::round((p[k][d] - p[k - 1][d]) / period[d]);
+    }
+    std::map<Index, Vec2> uv_of;  // seam nodes appear twice: key by ring position instead
+    std::vector<Vec2> B(sz(m + 1)), T(sz(m + 1)), Lf(sz(L + 1)), R(sz(L + 1));
+    std::size_t k = 0;
+    for (Index i = 0; i <= m; ++i) B[sz(i)] = p[k++];
+    for (Index j = 1; j <= L; ++j) R[sz(j)] = p[k++];
+    R[0] = B[sz(m)];
+    T[sz(m)] = R[sz(L)];
+    for (Index i = m - 1; i >= 0; --i) T[sz(i)] = p[k++];
+    for (Index j = L - 1; j >= 1; --j) Lf[sz(j)] = p[k++];
+    Lf[0] = B[0];
+    Lf[sz(L)] = T[0];
+    std::vector<double> xi(sz(m + 1));
+    const std::vector<double> fb = fractions(bottom), ft = fractions(top);
+    std::vector<double> q;
+    for (Index j = 1; j < L; ++j)
+      for (Index i = 1; i < m; ++i) {
+        const double eta = static_cast<double>(j) / L;
+        const double s = (1.0 - eta) * fb[sz(i)] + eta * ft[sz(i)];
+        const Vec2 c = (1.0 - eta) * B[sz(i)] + eta * T[sz(i)] + (1.0 - s) * Lf[sz(j)] + s * R[sz(j)] -
+                       ((1.0 - s) * (1.0 - eta) * B[0] + s * (1.0 - eta) * B[sz(m)] + (1.0 - s) * eta * T[0] +
+                        s * eta * T[sz(m)]);
+        q.push_back(c.x());
+        q.push_back(c.y());
+      }
+    std::vector<double> x;
+    clock_.time([&] { gmsh::model::getValue(2, l.face, q, x); });
+    std::size_t n = 0;
+    for (Index j = 1; j < L; ++j)
+      for (Index i = 1; i < m; ++i, ++n) at(i, j) = nodes_.add(Vec3(x[3 * n], x[3 * n + 1], x[3 * n + 2]));
+  } else {
+    for (Index j = 1; j < L; ++j)
+      for (Index i = 1; i < m; ++i) at(i, j) = nodes_.add(Vec3::Zero());  // unreachable: m < 2 or L < 2
+  }
+  grids_[l.face] = std::move(g);
+}
+
+void CadSweeper::sweep_volume(std::size_t vi) {
+  const CadVolumeClass& c = cls_.volumes[vi];
+  const Index L = cls_.layers[vi];
+  CadVolumeReport rep;
+  rep.classification = c;
+  rep.layers = L;
+  util::Stopwatch w;
+  side_runs(c, L);
+  for (const LinkingFace& l : c.linking) linking_grid(l, L, c.name);
+  const CapMesh& src = caps_.at(c.source);
+  rep.source_mesh = src.from;
+  const Index nl = static_cast<Index>(src.nodes.size());
+  std::unordered_map<Index, Index> local_of;
+  for (Index k = 0; k < nl; ++k) local_of[src.nodes[sz(k)]] = k;
+  // Rings: for each source boundary node, its column in a linking face grid.
+  std::vector<std::pair<int, Index>> column(sz(nl), {0, -1});
+  std::map<std::pair<Index, Index>, int> edge_face;  // source boundary edge -> linking face
+  for (const LinkingFace& l : c.linking) {
+    const Grid& g = grids_.at(l.face);
+    for (Index i = 0; i <= g.m; ++i) {
+      auto it = local_of.find(g.ids[sz(i)]);
+      if (it == local_of.end())
+        throw NoValidResultError(
+            fmt::format("volume '{}': node {} of linking face {} is not a node of the source mesh", c.name,
+                        g.ids[sz(i)], l.face));
+      column[sz(it->second)] = {l.face, i};
+      if (i > 0) {
+        const Index a = g.ids[sz(i - 1)], b = g.ids[sz(i)];
+        edge_face[{std::min(a, b), std::max(a, b)}] = l.face;
+      }
+    }
+  }
+  std::vector<Index> boundary;
+  for (Index k = 0; k < nl; ++k)
+    if (column[sz(k)].second >= 0) boundary.push_back(k);
+  const auto ring_node = [&](Index k, Index j) {
+    const Grid& g = grids_.at(column[sz(k)].first);
+    return g.ids[sz(j * (g.m + 1) + column[sz(k)].second)];
+  };
+  res_.times.linking += w.seconds();
+  w.restart();
+
+  // ---- the source mesh flattened, and the target boundary in the same plane ----
+  Vec3 d_src = Vec3::Zero(), d_tgt = Vec3::Zero();
+  std::vector<Vec3> src3(sz(nl)), tgt_b3;
+  for (Index k = 0; k < nl; ++k) src3[sz(k)] = nodes_.x[sz(src.nodes[sz(k)])];
+  for (Index k : boundary) {
+    d_src += nodes_.x[sz(ring_node(k, 1))] - nodes_.x[sz(ring_node(k, 0))];
+    d_tgt += nodes_.x[sz(ring_node(k, L))] - nodes_.x[sz(ring_node(k, L - 1))];
+    tgt_b3.push_back(nodes_.x[sz(ring_node(k, L))]);
+  }
+  const Frame fs = plane_frame(src3, d_src), ft = plane_frame(tgt_b3, d_tgt);
+  PolyMesh2 flat;
+  for (const Vec3& p : src3) flat.points.push_back(fs.to2(p));
+  std::vector<Quad> quads = src.quads;
+  Index negative = 0;
+  for (const Quad& q : quads) {
+    const Face f = Face::quad(q[0], q[1], q[2], q[3]);
+    if (signed_area(f, flat.points) < 0.0) ++negative;
+  }
+  if (negative == static_cast<Index>(quads.size()))
+    for (Quad& q : quads) std::swap(q[1], q[3]);
+  else if (negative > 0)
+    throw NoValidResultError(
+        fmt::format("volume '{}': the source face {} folds over when flattened onto its plane ({} of {} "
+                    "quads turn over); "
+                    "curved sources that are not a graph over a plane are not supported yet",
+                    c.name, c.source, std::min<Index>(negative, static_cast<Index>(quads.size()) - negative),
+                    quads.size()));
+  for (const Quad& q : quads) flat.faces.push_back(Face::quad(q[0], q[1], q[2], q[3]));
+  std::vector<Vec2> y;
+  for (Index k : boundary) y.push_back(ft.to2(nodes_.x[sz(ring_node(k, L))]));
+  // Rotate and move the target outline onto the source (least squares, no reflection).
+  Vec2 cx = Vec2::Zero(), cy = Vec2::Zero();
+  for (std::size_t b = 0; b < boundary.size(); ++b) {
+    cx += flat.points[sz(boundary[b])];
+    cy += y[b];
+  }
+  cx /= static_cast<double>(boundary.size());
+  cy /= static_cast<double>(boundary.size());
+  double sdot = 0.0, scross = 0.0;
+  for (std::size_t b = 0; b < boundary.size(); ++b) {
+    const Vec2 a = y[b] - cy, x = flat.points[sz(boundary[b])] - cx;
+    sdot += a.dot(x);
+    scross += cross2(a, x);
+  }
+  const double th = std::atan2(scross, sdot);
+  Eigen::Matrix2d Rm;
+  Rm << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+  std::vector<Vec2> handles;
+  for (const Vec2& v : y) handles.push_back(Rm * (v - cy) + cx);
+  ProjectionResult proj;
+  try {
+    proj = project_face(flat, boundary, handles, spec_.projection, spec_.deform, spec_.untangle, true);
+  } catch (const NoValidResultError& e) {
+    throw NoValidResultError(
+        fmt::format("volume '{}': projecting the source face {} onto the target face {}: {}", c.name,
+                    c.source, c.target, e.what()),
+        e.element());
+  }
+  rep.projection = proj.report;
+
+  // ---- the target mesh: boundary from the rings, interior placed on the CAD face ----
+  CapMesh tgt;
+  tgt.from = fmt::format("target of {}", c.name);
+  tgt.quads = quads;
+  tgt.nodes.assign(sz(nl), -1);
+  for (Index k : boundary) tgt.nodes[sz(k)] = ring_node(k, L);
+  std::vector<Index> inner;
+  std::vector<double> xyz;
+  for (Index k = 0; k < nl; ++k)
+    if (tgt.nodes[sz(k)] < 0) {
+      inner.push_back(k);
+      const Vec3 p = ft.to3(Rm.transpose() * (proj.positions[sz(k)] - cx) + cy);
+      for (int d = 0; d < 3; ++d) xyz.push_back(p[d]);
+    }
+  if (!inner.empty()) {
+    std::vector<double> on, uv;
+    clock_.time([&] { gmsh::model::getClosestPoint(2, c.target, xyz, on, uv); });
+    std::string type;
+    gmsh::model::getType(2, c.target, type);
+    if (type != "Plane") {
+      // Keep each node above its place in the plane: move the query along the normal, re-project.
+      for (int it = 0; it < 4; ++it) {
+        std::vector<double> q(xyz);
+        for (std::size_t k = 0; k < inner.size(); ++k) {
+          const Vec3 s(on[3 * k], on[3 * k + 1], on[3 * k + 2]);
+          const double h = (s - ft.o).dot(ft.n);
+          for (int d = 0; d < 3; ++d) q[3 * k + sz(d)] += h * ft.n[d];
+        }
+        clock_.time([&] { gmsh::model::getClosestPoint(2, c.target, q, on, uv); });
+      }
+    }
+    for (std::size_t k = 0; k < inner.size(); ++k)
+      tgt.nodes[sz(inner[k])] = nodes_.add(Vec3(on[3 * k], on[3 * k + 1], on[3 * k + 2]));
+  }
+  res_.times.projection += w.seconds();
+  w.restart();
+
+  // ---- interior layers: the linear blend, corrected by the rings' offset (affine part exact,
+  // the rest spread by a Laplace solve over the source mesh) ----
+  std::vector<std::vector<Index>> layer_ids(sz(L + 1), std::vector<Index>(sz(nl), -1));
+  for (Index k = 0; k < nl; ++k) {
+    layer_ids[0][sz(k)] = src.nodes[sz(k)];
+    layer_ids[sz(L)][sz(k)] = tgt.nodes[sz(k)];
+  }
+  for (Index j = 1; j < L; ++j)
+    for (Index k : boundary) layer_ids[sz(j)][sz(k)] = ring_node(k, j);
+  if (L >= 2 && !inner.empty()) {
+    std::vector<Index> slot(sz(nl), -1);
+    for (std::size_t k = 0; k < inner.size(); ++k) slot[sz(inner[k])] = static_cast<Index>(k);
+    std::vector<Eigen::Triplet<double>> trip;
+    std::vector<std::vector<std::pair<Index, double>>> to_boundary(inner.size());
+    std::set<std::pair<Index, Index>> edges;
+    for (const Quad& q : quads)
+      for (int e = 0; e < 4; ++e) {
+        const Index a = q[sz(e)], b = q[sz((e + 1) % 4)];
+        edges.insert({std::min(a, b), std::max(a, b)});
+      }
+    for (const auto& [a, b] : edges)
+      for (auto [u, v] : {std::pair{a, b}, std::pair{b, a}}) {
+        if (slot[sz(u)] < 0) continue;
+        trip.emplace_back(slot[sz(u)], slot[sz(u)], 1.0);
+        if (slot[sz(v)] >= 0)
+          trip.emplace_back(slot[sz(u)], slot[sz(v)], -1.0);
+        else
+          to_boundary[sz(slot[sz(u)])].push_back({v, 1.0});
+      }
+    Eigen::SparseMatrix<double> A(static_cast<Index>(inner.size()), static_cast<Index>(inner.size()));
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success)
+      throw NoValidResultError(
+          fmt::format("volume '{}': the layer blend's Laplace system is singular", c.name));
+    // Affine fit of the boundary offset over the flat source coordinates.
+    Eigen::MatrixXd P(static_cast<Index>(boundary.size()), 3);
+    for (std::size_t b = 0; b < boundary.size(); ++b)
+      P.row(static_cast<Index>(b)) << flat.points[sz(boundary[b])].x(), flat.points[sz(boundary[b])].y(), 1.0;
+    const auto Pqr = P.colPivHouseholderQr();
+    for (Index j = 1; j < L; ++j) {
+      const double t = static_cast<double>(j) / L;
+      Eigen::MatrixXd D(static_cast<Index>(boundary.size()), 3);
+      for (std::size_t b = 0; b < boundary.size(); ++b) {
+        const Index k = boundary[b];
+        const Vec3 blend = (1.0 - t) * nodes_.x[sz(src.nodes[sz(k)])] + t * nodes_.x[sz(tgt.nodes[sz(k)])];
+        D.row(static_cast<Index>(b)) = (nodes_.x[sz(ring_node(k, j))] - blend).transpose();
+      }
+      const Eigen::MatrixXd C = Pqr.solve(D);  // 3 x 3: offset ≈ [x y 1]·C
+      std::vector<double> resid_b(sz(nl) * 3, 0.0);
+      for (std::size_t b = 0; b < boundary.size(); ++b) {
+        const Index k = boundary[b];
+        const Eigen::RowVector3d r = D.row(static_cast<Index>(b)) - P.row(static_cast<Index>(b)) * C;
+        for (int d = 0; d < 3; ++d) resid_b[sz(k) * 3 + sz(d)] = r[d];
+      }
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Index>(inner.size()), 3);
+      for (std::size_t s = 0; s < inner.size(); ++s)
+        for (const auto& [v, wgt] : to_boundary[s])
+          for (int d = 0; d < 3; ++d) rhs(static_cast<Index>(s), d) += wgt * resid_b[sz(v) * 3 + sz(d)];
+      const Eigen::MatrixXd r = ldlt.solve(rhs);
+      for (std::size_t s = 0; s < inner.size(); ++s) {
+        const Index k = inner[s];
+        const Vec3 blend = (1.0 - t) * nodes_.x[sz(src.nodes[sz(k)])] + t * nodes_.x[sz(tgt.nodes[sz(k)])];
+        const Eigen::RowVector3d aff =
+            Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
+        layer_ids[sz(j)][sz(k)] =
+            nodes_.add(blend + aff.transpose() + r.row(static_cast<Index>(s)).transpose());
+      }
+    }
+  }
+  res_.times.layers += w.seconds();
+  w.restart();
+
+  // ---- hexes and groups ----
+  HexMesh& mesh = res_.mesh;
+  const Index first_hex = mesh.n_hexes();
+  const Index block = static_cast<Index>(vi);
+  FaceGroup g_src{c.name + "_source", {}, {}, {}}, g_tgt{c.name + "_target", {}, {}, {}},
+      g_side{c.name + "_side", {}, {}, {}};
+  std::map<int, FaceGroup> by_face;
+  const auto add_quad = [&](FaceGroup& g, const Hex& h, Index hex, int lf) {
+    Quad q;
+    for (int k = 0; k < 4; ++k) q[sz(k)] = h[sz(hex_local_faces[sz(lf)][sz(k)])];
+    g.quads.push_back(q);
+    g.hex.push_back(hex);
+    g.local_face.push_back(lf);
+  };
+  std::set<std::pair<Index, Index>> quad_edges;
+  std::map<std::pair<Index, Index>, int> edge_count;
+  for (const Quad& q : quads)
+    for (int e = 0; e < 4; ++e) {
+      const Index a = src.nodes[sz(q[sz(e)])], b = src.nodes[sz(q[sz((e + 1) % 4)])];
+      ++edge_count[{std::min(a, b), std::max(a, b)}];
+    }
+  for (Index j = 0; j < L; ++j)
+    for (const Quad& q : quads) {
+      Hex h;
+      for (int k = 0; k < 4; ++k) {
+        h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
+        h[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
+      }
+      const Index hex = mesh.n_hexes();
+      mesh.hexes.push_back(h);
+      mesh.layer.push_back(j);
+      mesh.block.push_back(block);
+      if (j == 0) {
+        add_quad(g_src, h, hex, 4);
+        add_quad(by_face[c.source], h, hex, 4);
+      }
+      if (j == L - 1) {
+        add_quad(g_tgt, h, hex, 5);
+        add_quad(by_face[c.target], h, hex, 5);
+      }
+      for (int e = 0; e < 4; ++e) {
+        const Index a = src.nodes[sz(q[sz(e)])], b = src.nodes[sz(q[sz((e + 1) % 4)])];
+        const std::pair<Index, Index> key{std::min(a, b), std::max(a, b)};
+        if (edge_count[key] != 1) continue;
+        add_quad(g_side, h, hex, e);
+        auto it = edge_face.find(key);
+        if (it != edge_face.end()) add_quad(by_face[it->second], h, hex, e);
+      }
+    }
+  for (auto& [f, g] : by_face) {
+    auto it = std::find(res_.surface_face.begin(), res_.surface_face.end(), f);
+    if (it != res_.surface_face.end()) continue;  // an interface, already grouped by its first volume
+    g.name = topo_.faces.at(f).name;
+    mesh.surfaces.push_back(std::move(g));
+    res_.surface_face.push_back(f);
+  }
+  for (FaceGroup* g : {&g_src, &g_tgt, &g_side}) {
+    mesh.surfaces.push_back(std::move(*g));
+    res_.surface_face.push_back(0);
+  }
+  rep.source_quads = static_cast<Index>(quads.size());
+  rep.hexes = mesh.n_hexes() - first_hex;
+  rep.worst_hex = first_hex;
+  caps_[c.target] = std::move(tgt);
+  res_.volumes.push_back(std::move(rep));
+  res_.times.assembly += w.seconds();
+}
+
+void CadSweeper::run() {
+  const std::size_t nv = cls_.volumes.size();
+  for (const CadVolumeClass& c : cls_.volumes)
+    if (!c.sweepable)
+      throw InvalidInputError(
+          fmt::format("{}: volume {} ('{}') cannot be swept: {}", topo_.file, c.volume, c.name, c.reason));
+  // A shared cap is meshed once: by Gmsh when it is a source only, else it is the target of the
+  // volume before in the stack. Order: a volume after the one whose target is its source.
+  std::map<int, std::size_t> target_of;
+  for (std::size_t i = 0; i < nv; ++i) {
+    const int t = cls_.volumes[i].target;
+    if (target_of.count(t))
+      throw InvalidInputError(fmt::format(
+          "{}: face {} is the target of both volume '{}' and volume '{}': sweep one of them the other way "
+          "(choose its source)",
+          topo_.file, t, cls_.volumes[target_of[t]].name, cls_.volumes[i].name));
+    target_of[t] = i;
+  }
+  std::vector<int> meshed;
+  std::vector<std::size_t> order, pending;
+  std::vector<bool> placed(nv, false);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (!target_of.count(cls_.volumes[i].source)) {
+      meshed.push_back(cls_.volumes[i].source);
+      order.push_back(i);
+      placed[i] = true;
+    }
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    auto it = std::find_if(cls_.volumes.begin(), cls_.volumes.end(), [&](const CadVolumeClass& c) {
+      return c.source == cls_.volumes[order[k]].target;
+    });
+    if (it != cls_.volumes.end() && !placed[sz(static_cast<Index>(it - cls_.volumes.begin()))]) {
+      const std::size_t n = static_cast<std::size_t>(it - cls_.volumes.begin());
+      placed[n] = true;
+      order.push_back(n);
+    }
+  }
+  for (std::size_t i = 0; i < nv; ++i)
+    if (!placed[i])
+      throw InvalidInputError(fmt::format(
+          "{}: volume '{}' is part of a closed ring of stacked volumes; choose a source to break it",
+          topo_.file, cls_.volumes[i].name));
+  util::Stopwatch w;
+  mesh_sources(meshed, cls_.size);
+  res_.times.surface_meshing = w.seconds();
+  for (std::size_t i : order) sweep_volume(i);
+  // Reports in the classification's order.
+  std::sort(res_.volumes.begin(), res_.volumes.end(), [](const CadVolumeReport& a, const CadVolumeReport& b) {
+    return a.classification.volume < b.classification.volume;
+  });
+  res_.mesh.nodes = std::move(nodes_.x);
+  res_.mesh.volume_name = nv == 1 ? cls_.volumes[0].name : "volumes";
+  for (const CadVolumeClass& c : cls_.volumes) res_.mesh.block_names.push_back(c.name);
+  if (nv == 1) {
+    res_.mesh.block.clear();
+    res_.mesh.block_names.clear();
+  }
+  // Nodes no hex uses would be dropped by nothing else: fail loudly (a bug, not a user error).
+  std::vector<char> used(res_.mesh.nodes.size(), 0);
+  for (const Hex& h : res_.mesh.hexes)
+    for (Index v : h) used[sz(v)] = 1;
+  for (std::size_t k = 0; k < used.size(); ++k)
+    if (!used[k]) throw Error(fmt::format("CAD sweep: node {} is used by no hex", k));
+}
+
+Index auto_layers(const CadTopology& topo, const CadVolumeClass& c, double size) {
+  double total = 0.0;
+  int n = 0;
+  for (const LinkingFace& l : c.linking)
+    for (const CadLoop* run : {&l.right, &l.left}) {
+      for (const CadLoopCurve& k : *run) total += topo.curves.at(k.curve).length;
+      ++n;
+    }
+  return std::max<Index>(1, static_cast<Index>(std::lround(total / std::max(1, n) / size)));
+}
+
+/// One layer count per group of volumes that share side curves; the users' counts must agree.
+void assign_layers(const CadSweepSpec& spec, CadClassification& cls) {
+  const std::size_t nv = cls.volumes.size();
+  util::DisjointSets sets(static_cast<Index>(nv));
+  std::map<int, std::size_t> side_owner;
+  for (std::size_t i = 0; i < nv; ++i)
+    for (const LinkingFace& l : cls.volumes[i].linking)
+      for (const CadLoop* run : {&l.right, &l.left})
+        for (const CadLoopCurve& k : *run) {
+          auto [it, fresh] = side_owner.try_emplace(k.curve, i);
+          if (!fresh) sets.unite(static_cast<Index>(it->second), static_cast<Index>(i));
+        }
+  std::vector<Index> wanted(nv, 0);
+  for (std::size_t i = 0; i < nv; ++i) {
+    const CadVolumeClass& c = cls.volumes[i];
+    Index given = spec.layers;
+    for (const auto& [key, ch] : spec.volumes)
+      if ((key == std::to_string(c.volume) || key == c.name) && ch.layers > 0) given = ch.layers;
+    wanted[i] = given;
+  }
+  std::map<Index, Index> group_layers;
+  std::map<Index, std::size_t> group_setter;
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!cls.volumes[i].sweepable) continue;
+    const Index r = sets.find(static_cast<Index>(i));
+    if (wanted[i] > 0) {
+      auto it = group_layers.find(r);
+      if (it != group_layers.end() && group_setter.count(r) && it->second != wanted[i]) {
+        // Name a curve the two share, through the chain of volumes.
+        throw InvalidInputError(fmt::format(
+            "{}: layer counts conflict: volume '{}' asks for {} layers and volume '{}' for {}, but their "
+            "sides "
+            "are joined through shared linking faces (the volumes meeting along a shared edge must have the "
+            "same number of layers)",
+            cls.topology.file, cls.volumes[group_setter[r]].name, it->second, cls.volumes[i].name,
+            wanted[i]));
+      }
+      group_layers[r] = wanted[i];
+      group_setter[r] = i;
+    }
+  }
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!cls.volumes[i].sweepable) continue;
+    const Index r = sets.find(static_cast<Index>(i));
+    if (group_setter.count(r)) continue;
+    group_layers[r] = std::max(group_layers[r], auto_layers(cls.topology, cls.volumes[i], cls.size));
+  }
+  cls.layers.assign(nv, 0);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (cls.volumes[i].sweepable) cls.layers[i] = group_layers[sets.find(static_cast<Index>(i))];
+}
+
+CadClassification classify_in_session(const CadSweepSpec& spec, GmshClock& clock) {
+  check_cad_spec(spec);
+  CadClassification cls;
+  util::Stopwatch w;
+  gmsh_detail::import_model(spec, clock);
+  cls.topology = gmsh_detail::read_topology(spec.file, clock);
+  cls.import_seconds = w.seconds();
+  w.restart();
+  cls.volumes = classify_volumes(cls.topology, spec.volumes);
+  cls.size = spec.size > 0.0 ? spec.size : cls.topology.model_size / 30.0;
+  assign_layers(spec, cls);
+  cls.classify_seconds = w.seconds();
+  return cls;
+}
+
+template <class F>
+auto in_gmsh(const std::string& file, F&& f) {
+  std::lock_guard<std::mutex> lock(gmsh_detail::gmsh_mutex());
+  gmsh_detail::GmshSession session;
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::string& e) {
+    throw NoValidResultError(fmt::format("{}: the CAD kernel (Gmsh) failed: {}", file, e));
+  }
+}
+
+}  // namespace
+
+CadClassification classify_cad(const CadSweepSpec& spec) {
+  return in_gmsh(spec.file, [&] {
+    GmshClock clock;
+    return classify_in_session(spec, clock);
+  });
+}
+
+CadSweepResult sweep_cad(const CadSweepSpec& spec) {
+  return in_gmsh(spec.file, [&] {
+    util::Stopwatch total;
+    GmshClock clock;
+    CadSweepResult res;
+    res.classification = classify_in_session(spec, clock);
+    res.times.import = res.classification.import_seconds;
+    res.times.classify = res.classification.classify_seconds;
+    CadSweeper sweeper(spec, res.classification, res, clock);
+    sweeper.run();
+    util::Stopwatch w;
+    const std::vector<double> sj = hex_scaled_jacobians(res.mesh);
+    res.times.check = w.seconds();
+    Index inverted = 0, worst = -1;
+    for (std::size_t k = 0; k < sj.size(); ++k) {
+      if (!(sj[k] > 0.0)) ++inverted;
+      if (worst < 0 || sj[k] < sj[sz(worst)]) worst = static_cast<Index>(k);
+    }
+    for (CadVolumeReport& v : res.volumes) {
+      v.min_scaled_jacobian = 2.0;
+      v.worst_hex = -1;
+    }
+    for (std::size_t k = 0; k < sj.size(); ++k) {
+      const Index b = res.mesh.block.empty() ? 0 : res.mesh.block[k];
+      const int tag = res.classification.volumes[sz(b)].volume;
+      for (CadVolumeReport& v : res.volumes)
+        if (v.classification.volume == tag && sj[k] < v.min_scaled_jacobian) {
+          v.min_scaled_jacobian = sj[k];
+          v.worst_hex = static_cast<Index>(k);
+        }
+    }
+    res.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
+    if (inverted > 0) {
+      const Index b = res.mesh.block.empty() ? 0 : res.mesh.block[sz(worst)];
+      throw NoValidResultError(
+          fmt::format(
+              "{}: {} of {} hexes are inverted (worst: hex {} of volume '{}', layer {}, scaled Jacobian "
+              "{:.3g}); try more layers or a smaller size",
+              spec.file, inverted, res.mesh.n_hexes(), worst, res.classification.volumes[sz(b)].name,
+              res.mesh.layer[sz(worst)], sj[sz(worst)]),
+          worst);
+    }
+    res.times.in_gmsh = clock.seconds;
+    res.times.total = total.seconds();
+    return res;
+  });
+}
+
+}  // namespace rigidsweep
