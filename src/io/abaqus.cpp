@@ -2,7 +2,6 @@
 // (docs/FORMATS.md has the face numbering).
 #include <algorithm>
 #include <cctype>
-#include <map>
 #include <rigidsweep/io/abaqus.hpp>
 #include <rigidsweep/io/atomic_file.hpp>
 #include <set>
@@ -84,12 +83,13 @@ void write_inp_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
     out.print("{}, {}, {}, {}, {}, {}, {}, {}, {}\n", e + 1, h[0] + 1, h[1] + 1, h[2] + 1, h[3] + 1, h[4] + 1,
               h[5] + 1, h[6] + 1, h[7] + 1);
   }
-  if (!m.block.empty()) {
-    std::map<Index, std::vector<std::size_t>> by_block;
-    for (std::size_t e = 0; e < m.block.size(); ++e) by_block[m.block[e]].push_back(e + 1);
-    for (const auto& [b, elems] : by_block) {
-      out.print("*ELSET, ELSET={}\n", elsets.make("block_" + std::to_string(b)));
-      id_lines(out, elems.begin(), elems.end());
+  // One element set per block, named by block_names (else block_<id>), when the mesh has blocks.
+  if (!m.block.empty() || !m.block_names.empty()) {
+    const bool single = single_unnamed_block(m);
+    for (HexBlock& b : hex_blocks(m)) {
+      for (Index& e : b.hexes) ++e;
+      out.print("*ELSET, ELSET={}\n", elsets.make(single ? fmt::format("block_{}", b.id) : b.name));
+      id_lines(out, b.hexes.begin(), b.hexes.end());
     }
   }
   for (const NodeGroup& s : m.node_sets) {

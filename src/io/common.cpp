@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <rigidsweep/error.hpp>
 #include <set>
 #include <unordered_map>
@@ -103,6 +104,27 @@ void check_hex_mesh(const HexMesh& m) {
   };
   per_hex(m.layer, "layer");
   per_hex(m.block, "block");
+  if (!m.block_names.empty()) {
+    const Index max_block = m.block.empty() ? 0 : *std::max_element(m.block.begin(), m.block.end());
+    if (static_cast<std::size_t>(max_block) >= m.block_names.size()) {
+      throw InvalidMeshError(
+          fmt::format("block_names has {} names but the block ids go up to {}: give one name per block id "
+                      "(0..{}) or none",
+                      m.block_names.size(), max_block, max_block));
+    }
+    std::map<std::string, std::size_t> seen;
+    for (std::size_t b = 0; b < m.block_names.size(); ++b) {
+      const std::string& name = m.block_names[b];
+      if (name.empty()) throw InvalidMeshError(fmt::format("block_names[{}] is empty: blocks need names", b));
+      if (name.find('\0') != std::string::npos)
+        throw InvalidMeshError(fmt::format("block_names[{}] holds a NUL character", b));
+      auto [it, fresh] = seen.emplace(name, b);
+      if (!fresh) {
+        throw InvalidMeshError(fmt::format("blocks {} and {} are both named '{}': block names must be unique",
+                                           it->second, b, name));
+      }
+    }
+  }
   for (const CellField& f : m.cell_fields) {
     if (f.values.size() != static_cast<std::size_t>(h)) {
       throw InvalidMeshError(
@@ -352,6 +374,34 @@ std::vector<CellArray> cell_arrays(const HexMesh& m) {
     }
   }
   return a;
+}
+
+std::vector<HexBlock> hex_blocks(const HexMesh& m) {
+  std::map<Index, std::vector<Index>> by_id;
+  for (Index e = 0; e < m.n_hexes(); ++e) {
+    by_id[m.block.empty() ? 0 : m.block[static_cast<std::size_t>(e)]].push_back(e);
+  }
+  const bool single = single_unnamed_block(m);
+  std::vector<HexBlock> blocks;
+  for (auto& [id, hexes] : by_id) {
+    HexBlock b;
+    b.id = id;
+    if (single) {
+      b.name = m.volume_name.empty() ? std::string("volume") : m.volume_name;
+    } else if (static_cast<std::size_t>(id) < m.block_names.size()) {
+      b.name = m.block_names[static_cast<std::size_t>(id)];
+    } else {
+      b.name = fmt::format("block_{}", id);
+    }
+    b.hexes = std::move(hexes);
+    blocks.push_back(std::move(b));
+  }
+  return blocks;
+}
+
+bool single_unnamed_block(const HexMesh& m) {
+  if (!m.block_names.empty()) return false;
+  return std::all_of(m.block.begin(), m.block.end(), [&](Index b) { return b == m.block.front(); });
 }
 
 }  // namespace rigidsweep::io_detail

@@ -76,6 +76,19 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   check_options(o);
   check_hex_mesh(m);
   const std::vector<CellArray> arrays = cell_arrays(m);
+  // One element block per block id (Exodus ids 1..B by increasing block id). Exodus numbers the
+  // elements 1..n through the blocks in order, so the file's element order is the blocks' one:
+  // `number[e]` is the 1-based Exodus number of hex e, which the side sets use.
+  const std::vector<HexBlock> blocks = hex_blocks(m);
+  std::vector<int> number(m.hexes.size(), 0);
+  std::vector<int> hex_of_number;  // the element id map: Exodus number - 1 -> hex index + 1
+  hex_of_number.reserve(m.hexes.size());
+  for (const HexBlock& b : blocks) {
+    for (Index e : b.hexes) {
+      hex_of_number.push_back(e + 1);
+      number[static_cast<std::size_t>(e)] = static_cast<int>(hex_of_number.size());
+    }
+  }
   // Face groups become side sets; node sets are the given ones plus each face group's nodes
   // (unless a node set of that name exists), as in the Abaqus writer.
   struct NSet {
@@ -109,7 +122,7 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
     for (std::size_t q = 0; q < sides.size(); ++q) {
       if (sides[q].first < 0)
         throw InvalidMeshError(fmt::format("quad {} of face group '{}' is not a face of any hex", q, g.name));
-      s.elems.push_back(sides[q].first + 1);
+      s.elems.push_back(number[static_cast<std::size_t>(sides[q].first)]);
       s.sides.push_back(sides[q].second + 1);  // Exodus sides are hex_local_faces + 1
     }
     ssets.push_back(std::move(s));
@@ -124,9 +137,10 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   ExoFile exo(file.temporary_path(), p);
   const int id = exo.id();
   ex_set_max_name_length(id, 80);
-  exo.check(ex_put_init(id, "rigidsweep hex mesh", 3, m.n_nodes(), m.n_hexes(), m.n_hexes() > 0 ? 1 : 0,
-                        static_cast<int64_t>(nsets.size()), static_cast<int64_t>(ssets.size())),
-            "init");
+  exo.check(
+      ex_put_init(id, "rigidsweep hex mesh", 3, m.n_nodes(), m.n_hexes(), static_cast<int64_t>(blocks.size()),
+                  static_cast<int64_t>(nsets.size()), static_cast<int64_t>(ssets.size())),
+      "init");
   std::vector<double> x(m.nodes.size()), y(m.nodes.size()), z(m.nodes.size());
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
     x[i] = m.nodes[i].x();
@@ -137,17 +151,24 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   std::vector<std::string> coord_names{"x", "y", "z"};
   auto cn = name_ptrs(coord_names);
   exo.check(ex_put_coord_names(id, cn.data()), "coordinate names");
-  if (m.n_hexes() > 0) {
-    exo.check(ex_put_elem_block(id, 1, "HEX8", m.n_hexes(), 8, 0), "element block");
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    const auto bid = static_cast<ex_entity_id>(b + 1);
+    const HexBlock& blk = blocks[b];
+    exo.check(ex_put_elem_block(id, bid, "HEX8", static_cast<int64_t>(blk.hexes.size()), 8, 0),
+              "element block");
     std::vector<int> conn;
-    conn.reserve(m.hexes.size() * 8);
-    for (const Hex& h : m.hexes) {
-      for (Index v : h) conn.push_back(v + 1);  // HEX8 node order is the VTK/Gmsh one
+    conn.reserve(blk.hexes.size() * 8);
+    for (Index e : blk.hexes) {
+      for (Index v : m.hexes[static_cast<std::size_t>(e)]) conn.push_back(v + 1);  // HEX8 order is VTK's
     }
-    exo.check(ex_put_elem_conn(id, 1, conn.data()), "connectivity");
-    exo.check(ex_put_name(id, EX_ELEM_BLOCK, 1, m.volume_name.empty() ? "volume" : m.volume_name.c_str()),
-              "block name");
+    exo.check(ex_put_elem_conn(id, bid, conn.data()), "connectivity");
+    exo.check(ex_put_name(id, EX_ELEM_BLOCK, bid, blk.name.c_str()), "block name");
   }
+  // Element ids = hex index + 1 (the file's element order is by block; no map when that is 1..n).
+  bool identity = true;
+  for (std::size_t i = 0; i < hex_of_number.size() && identity; ++i)
+    identity = hex_of_number[i] == static_cast<int>(i) + 1;
+  if (!identity) exo.check(ex_put_id_map(id, EX_ELEM_MAP, hex_of_number.data()), "element id map");
   std::vector<std::string> names;
   for (std::size_t k = 0; k < nsets.size(); ++k) {
     const auto sid = static_cast<ex_entity_id>(k + 1);
@@ -180,13 +201,18 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
               "variable names");
     const double t = 0.0;
     exo.check(ex_put_time(id, 1, &t), "time");
-    std::vector<double> v(m.hexes.size());
+    std::vector<double> v;
     for (std::size_t k = 0; k < arrays.size(); ++k) {
-      for (std::size_t e = 0; e < v.size(); ++e) {
-        v[e] = arrays[k].real ? (*arrays[k].real)[e] : static_cast<double>((*arrays[k].integer)[e]);
+      for (std::size_t b = 0; b < blocks.size(); ++b) {
+        v.clear();
+        for (Index e : blocks[b].hexes) {
+          const auto i = static_cast<std::size_t>(e);
+          v.push_back(arrays[k].real ? (*arrays[k].real)[i] : static_cast<double>((*arrays[k].integer)[i]));
+        }
+        exo.check(ex_put_var(id, 1, EX_ELEM_BLOCK, static_cast<int>(k) + 1, static_cast<ex_entity_id>(b + 1),
+                             static_cast<int64_t>(v.size()), v.data()),
+                  "variable values");
       }
-      exo.check(ex_put_var(id, 1, EX_ELEM_BLOCK, static_cast<int>(k) + 1, 1, m.n_hexes(), v.data()),
-                "variable values");
     }
   }
   exo.close();

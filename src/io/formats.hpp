@@ -136,4 +136,17 @@ struct CellArray {
 };
 std::vector<CellArray> cell_arrays(const HexMesh& m);
 
+/// A block of a hex mesh (HexMesh::block, block_names): its id, its name and its hexes in mesh order.
+struct HexBlock {
+  Index id = 0;
+  std::string name;
+  std::vector<Index> hexes;
+};
+/// The blocks that hold hexes, by increasing id (an empty `block` is one block 0 holding every
+/// hex). A block is named block_names[id], else `block_<id>`; the one block of a mesh with neither
+/// several blocks nor names is named `volume_name` (`volume` if empty), as before blocks had names.
+std::vector<HexBlock> hex_blocks(const HexMesh& m);
+/// True when the mesh is one unnamed block: the writers then write the one volume of old.
+bool single_unnamed_block(const HexMesh& m);
+
 }  // namespace rigidsweep::io_detail

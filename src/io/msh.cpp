@@ -12,6 +12,7 @@
 #include <map>
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <set>
 #include <tuple>
 #include <unordered_map>
 
@@ -190,6 +191,8 @@ public:
     std::vector<std::size_t> hex_elem;  // kept-element index of each hex
     std::map<std::int64_t, std::vector<std::size_t>> quads_of_phys;
     std::vector<std::int64_t> hex_entity;
+    std::map<std::int64_t, std::int64_t> volume_phys;  // volume entity tag -> its first physical tag
+    std::string first_volume_name;
     for (std::size_t e = 0; e < etype_.size(); ++e) {
       const Index* v = &enodes_[eoffset_[e]];
       const Entity& ent = entities_[static_cast<std::size_t>(eentity_[e])];
@@ -199,10 +202,9 @@ public:
         m.hexes.push_back(h);
         hex_elem.push_back(e);
         hex_entity.push_back(ent.tag);
-        if (!volume_named_ && !ent.phys.empty()) {
-          m.volume_name = physical_name(3, ent.phys.front(), "volume");
-          volume_named_ = true;
-        }
+        volume_phys.try_emplace(ent.tag, ent.phys.empty() ? 0 : ent.phys.front());
+        if (first_volume_name.empty() && !ent.phys.empty())
+          first_volume_name = physical_name(3, ent.phys.front(), "volume");
       } else if (etype_[e] == 3) {
         for (std::int64_t p : ent.phys) quads_of_phys[p].push_back(e);
       }
@@ -236,12 +238,34 @@ public:
     // numbered by the rank of their entity tag.
     std::map<std::int64_t, Index> rank;
     for (std::int64_t t : hex_entity) rank.emplace(t, 0);
+    bool per_block_names = false;
     if (rank.size() > 1) {
       Index r = 0;
       for (auto& [t, v] : rank) v = r++;
       m.block.reserve(hex_entity.size());
       for (std::int64_t t : hex_entity) m.block.push_back(rank[t]);
+      // Each volume in a physical volume of its own (our output, a CAD multi-volume mesh): those
+      // are the block names; `block_<b>` throughout means unnamed blocks.
+      std::set<std::int64_t> phys_seen;
+      std::set<std::string> names_seen;
+      std::vector<std::string> names;
+      bool defaults = true;
+      per_block_names = true;
+      for (const auto& [t, b] : rank) {
+        const std::int64_t ph = volume_phys[t];
+        std::string name = physical_name(3, ph, "volume");
+        defaults = defaults && name == fmt::format("block_{}", b);
+        if (ph == 0 || !phys_seen.insert(ph).second || !names_seen.insert(name).second) {
+          per_block_names = false;
+          break;
+        }
+        names.push_back(std::move(name));
+      }
+      if (per_block_names && !defaults) m.block_names = std::move(names);
     }
+    // One physical volume over the whole mesh (or over several volumes) names the mesh; block
+    // names do not.
+    if (!per_block_names && !first_volume_name.empty()) m.volume_name = first_volume_name;
     attach_element_data(m, hex_elem);
     return m;
   }
@@ -741,7 +765,6 @@ private:
   std::int64_t section_line_ = 0;
   bool have_nodes_ = false;
   bool have_elements_ = false;
-  bool volume_named_ = false;
 
   std::vector<Vec3> x_;
   std::vector<std::int64_t> node_tags_;
@@ -892,8 +915,7 @@ public:
     int dim, entity, phys, type, nodes;
     std::size_t count;
     std::function<std::int64_t(std::size_t)> tag;
-    std::function<std::int64_t(std::size_t, int)> node;    // node tag of corner k
-    std::function<int(std::size_t)> elementary = nullptr;  // 2.2: per-element entity, else `entity`
+    std::function<std::int64_t(std::size_t, int)> node;  // node tag of corner k
   };
 
   void elements(const std::vector<Block>& blocks) {
@@ -941,10 +963,10 @@ public:
           if (bin_) {
             out_.binary(int32_tag(b.tag(i)));
             out_.binary(std::int32_t{b.phys});
-            out_.binary(std::int32_t{b.elementary ? b.elementary(i) : b.entity});
+            out_.binary(std::int32_t{b.entity});
             for (int k = 0; k < b.nodes; ++k) out_.binary(int32_tag(b.node(i, k)));
           } else {
-            out_.print("{} {} 2 {} {}", b.tag(i), b.type, b.phys, b.elementary ? b.elementary(i) : b.entity);
+            out_.print("{} {} 2 {} {}", b.tag(i), b.type, b.phys, b.entity);
             for (int k = 0; k < b.nodes; ++k) out_.print(" {}", b.node(i, k));
             out_.text("\n");
           }
@@ -1062,14 +1084,29 @@ void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   check_options(o);
   check_hex_mesh(m);
   const std::vector<CellArray> arrays = cell_arrays(m);
+  // One elementary volume and one physical volume per block; a mesh of one unnamed block keeps the
+  // one volume named volume_name (entity 1 in 4.1, elementary block + 1 in 2.2) of old.
+  const std::vector<HexBlock> vblocks = hex_blocks(m);
+  const bool single = single_unnamed_block(m);
+  const int k = static_cast<int>(m.surfaces.size());
+  struct VolumeTags {
+    int entity, phys;
+  };
+  std::map<Index, VolumeTags> vtags;
+  for (std::size_t b = 0; b < vblocks.size(); ++b) {
+    const std::int64_t entity = (single && o.msh_version == 41) ? 1 : std::int64_t{vblocks[b].id} + 1;
+    const std::int64_t phys = std::int64_t{k} + 1 + static_cast<std::int64_t>(b);
+    if (entity > std::numeric_limits<std::int32_t>::max() || phys > std::numeric_limits<std::int32_t>::max())
+      throw InvalidInputError(fmt::format("block id {} is too large for a Gmsh entity tag", vblocks[b].id));
+    vtags[vblocks[b].id] = {static_cast<int>(entity), static_cast<int>(phys)};
+  }
   AtomicFile file(p, o.binary);
   MshWriter w(file.stream(), o);
   w.header();
-  const int k = static_cast<int>(m.surfaces.size());
-  const int vol_phys = k + 1;
   std::vector<std::tuple<int, int, std::string>> names;
   for (int g = 0; g < k; ++g) names.emplace_back(2, g + 1, m.surfaces[static_cast<std::size_t>(g)].name);
-  names.emplace_back(3, vol_phys, m.volume_name.empty() ? std::string("volume") : m.volume_name);
+  for (const HexBlock& b : vblocks) names.emplace_back(3, vtags[b.id].phys, b.name);
+  if (vblocks.empty()) names.emplace_back(3, k + 1, m.volume_name.empty() ? "volume" : m.volume_name);
   w.physical_names(names);
   if (o.msh_version == 41) {
     Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
@@ -1080,21 +1117,34 @@ void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
         hi = hi.cwiseMax(q);
       }
     }
-    std::vector<std::pair<int, int>> surfaces;
+    std::vector<std::pair<int, int>> surfaces, volumes;
     for (int g = 0; g < k; ++g) surfaces.emplace_back(g + 1, g + 1);
-    w.entities(surfaces, {{1, vol_phys}}, lo, hi);
+    for (const HexBlock& b : vblocks) volumes.emplace_back(vtags[b.id].entity, vtags[b.id].phys);
+    if (volumes.empty()) volumes.emplace_back(1, k + 1);  // no hexes: the nodes still need an entity
+    w.entities(surfaces, volumes, lo, hi);
   }
+  const int node_entity = vblocks.empty() ? 1 : vtags[vblocks.front().id].entity;
   w.nodes(
-      m.nodes.size(), 3, 1, [](std::size_t i) { return static_cast<std::int64_t>(i) + 1; },
+      m.nodes.size(), 3, node_entity, [](std::size_t i) { return static_cast<std::int64_t>(i) + 1; },
       [&](std::size_t i) { return m.nodes[i]; });
+  // Hexes in mesh order, one element block per run of equal block id on that block's volume, so
+  // that element tag = hex index + 1 and the element data (tags 1..n in file order, as meshio
+  // requires) line up; a mesh sorted by block has one element block per block.
   std::vector<MshWriter::Block> blocks;
   const std::size_t nh = m.hexes.size();
-  blocks.push_back(
-      {3, 1, vol_phys, 5, 8, nh, [](std::size_t i) { return static_cast<std::int64_t>(i) + 1; },
-       [&m](std::size_t i, int c) { return std::int64_t{m.hexes[i][static_cast<std::size_t>(c)]} + 1; }});
-  // 2.2 has no element data that meshio can read (see below): blocks go into the elementary tag.
-  if (o.msh_version == 22 && !m.block.empty()) {
-    blocks.back().elementary = [&m](std::size_t i) { return static_cast<int>(m.block[i]) + 1; };
+  auto block_of = [&m](std::size_t e) { return m.block.empty() ? Index{0} : m.block[e]; };
+  for (std::size_t e = 0; e < nh;) {
+    const Index id = block_of(e);
+    std::size_t end = e;
+    while (end < nh && block_of(end) == id) ++end;
+    const VolumeTags t = vtags[id];
+    const std::size_t first = e;
+    blocks.push_back({3, t.entity, t.phys, 5, 8, end - e,
+                      [first](std::size_t i) { return static_cast<std::int64_t>(first + i) + 1; },
+                      [&m, first](std::size_t i, int c) {
+                        return std::int64_t{m.hexes[first + i][static_cast<std::size_t>(c)]} + 1;
+                      }});
+    e = end;
   }
   std::int64_t next_tag = static_cast<std::int64_t>(nh) + 1;
   for (int g = 0; g < k; ++g) {

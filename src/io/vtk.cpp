@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <set>
 
 #include "cursor.hpp"
 #include "formats.hpp"
@@ -44,6 +45,8 @@ struct VtkData {
   std::vector<std::int64_t> cell_lines;
   std::vector<VtkArray> point_arrays;
   std::vector<VtkArray> cell_arrays;
+  std::vector<std::string> block_names;  // VTU FieldData `block_names`
+  std::int64_t block_names_line = 0;
   std::size_t n_cells() const { return offsets.size() - 1; }
 };
 
@@ -162,6 +165,19 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
                             [&](const CellField& f) { return f.name == a.name; })) {
       m.cell_fields.push_back({a.name, std::move(v)});
     }
+  }
+  if (!d.block_names.empty()) {
+    const Index max_block = m.block.empty() ? 0 : *std::max_element(m.block.begin(), m.block.end());
+    if (static_cast<std::size_t>(max_block) >= d.block_names.size()) {
+      c.fail(d.block_names_line, fmt::format("block_names holds {} names but the block ids go up to {}",
+                                             d.block_names.size(), max_block));
+    }
+    std::set<std::string> seen;
+    for (const std::string& n : d.block_names) {
+      if (n.empty() || !seen.insert(n).second)
+        c.fail(d.block_names_line, fmt::format("block_names holds an empty or repeated name '{}'", n));
+    }
+    m.block_names = std::move(d.block_names);
   }
   m.nodes = std::move(d.x);
   return m;
@@ -641,7 +657,9 @@ public:
       } else if (in_piece && (tag.name == "Points" || tag.name == "Cells" || tag.name == "PointData" ||
                               tag.name == "CellData")) {
         if (!tag.empty) section = tag.name;
-      } else if (tag.name == "DataArray" && in_piece && !section.empty()) {
+      } else if (tag.name == "FieldData" && !in_piece) {
+        if (!tag.empty) section = tag.name;
+      } else if (tag.name == "DataArray" && !section.empty() && (in_piece || section == "FieldData")) {
         if (tag.empty) continue;
         const std::string format = attr(tag, "format");
         if (format != "ascii")
@@ -653,7 +671,9 @@ public:
         if (comps < 1 || comps > 64) fail(tag, "bad NumberOfComponents");
         const std::size_t close = c_.data().find("</DataArray", tag.end);
         if (close == std::string::npos) fail(tag, "DataArray is not closed");
-        if (section == "Points") {
+        if (section == "FieldData") {
+          if (name == "block_names") field_block_names(tag, close);
+        } else if (section == "Points") {
           if (comps != 3) fail(tag, "Points need 3 components");
           std::vector<double> v;
           numbers(tag.end, close, v, true, 3 * n_points, "a point coordinate", &d_.point_lines, 3);
@@ -719,6 +739,26 @@ public:
 
 private:
   [[noreturn]] void fail(const XmlTag& t, const std::string& what) { c_.fail(c_.line_at(t.begin), what); }
+
+  /// The block names as rigidsweep writes them: the bytes of each name followed by a 0 (the layout
+  /// of VTK's String arrays, typed UInt8 because meshio cannot read String arrays).
+  void field_block_names(const XmlTag& tag, std::size_t close) {
+    std::vector<double> v;
+    numbers(tag.end, close, v, true, -1, "a byte of block_names", nullptr, 1);
+    d_.block_names.clear();
+    d_.block_names_line = c_.line_at(tag.begin);
+    std::string name;
+    for (double x : v) {
+      if (x < 0 || x > 255 || x != std::floor(x)) fail(tag, "block_names must hold bytes (0..255)");
+      if (x == 0) {
+        d_.block_names.push_back(std::move(name));
+        name.clear();
+      } else {
+        name += static_cast<char>(static_cast<unsigned char>(x));
+      }
+    }
+    if (!name.empty()) fail(tag, "block_names does not end with a 0 byte");
+  }
 
   static std::string attr(const XmlTag& t, const std::string& k) {
     auto it = t.attrs.find(k);
@@ -868,12 +908,29 @@ void legacy_points(Out& out, std::size_t n, const std::function<Vec3(std::size_t
   }
 }
 
-void vtu_begin(Out& out, std::size_t np, std::size_t nc) {
+void vtu_begin(Out& out, std::size_t np, std::size_t nc, const std::vector<std::string>& block_names = {}) {
   out.text("<?xml version=\"1.0\"?>\n");
   out.text(
       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
       "header_type=\"UInt64\">\n");
-  out.print("  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", np, nc);
+  out.text("  <UnstructuredGrid>\n");
+  if (!block_names.empty()) {
+    // Each name's bytes and a 0, as VTK stores String arrays; UInt8, which meshio reads (as
+    // field data) where it rejects String arrays.
+    std::size_t bytes = 0;
+    for (const std::string& n : block_names) bytes += n.size() + 1;
+    out.print(
+        "    <FieldData>\n      <DataArray type=\"UInt8\" Name=\"block_names\" NumberOfTuples=\"{}\" "
+        "format=\"ascii\">\n",
+        bytes);
+    for (const std::string& n : block_names) {
+      out.text("       ");
+      for (char ch : n) out.print(" {}", static_cast<unsigned>(static_cast<unsigned char>(ch)));
+      out.text(" 0\n");
+    }
+    out.text("      </DataArray>\n    </FieldData>\n");
+  }
+  out.print("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", np, nc);
 }
 
 void vtu_points_cells(Out& out, std::size_t np, const std::function<Vec3(std::size_t)>& pos, std::size_t nc,
@@ -1073,7 +1130,7 @@ void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   const std::vector<CellArray> arrays = cell_arrays(m);
   AtomicFile file(p);
   Out out(file.stream(), o.precision);
-  vtu_begin(out, m.nodes.size(), m.hexes.size());
+  vtu_begin(out, m.nodes.size(), m.hexes.size(), m.block_names);
   if (!arrays.empty()) {
     out.text("      <CellData>\n");
     for (const CellArray& a : arrays) {

@@ -115,4 +115,25 @@ inline HexMesh hex_box(int nx, int ny, int nz) {
   return m;
 }
 
+/// hex_box with two named blocks, "rod" (i < nx/2) and "tube" (the rest), interleaved in hex order
+/// (one run of each per row), and a face group on the internal interface between them (each quad
+/// given by the rod hex it bounds), as a CAD sweep of several volumes writes them.
+inline HexMesh two_block_box(int nx, int ny, int nz) {
+  HexMesh m = hex_box(nx, ny, nz);
+  m.block_names = {"rod", "tube"};
+  FaceGroup iface{"rod_tube", {}, {}, {}};
+  for (std::size_t e = 0; e < m.hexes.size(); ++e) {
+    if (static_cast<int>(e) % nx != nx / 2 - 1) continue;  // hex e sits at i = e mod nx
+    Quad q;
+    for (int c = 0; c < 4; ++c)
+      q[static_cast<std::size_t>(c)] =
+          m.hexes[e][static_cast<std::size_t>(hex_local_faces[1][static_cast<std::size_t>(c)])];
+    iface.quads.push_back(q);
+    iface.hex.push_back(static_cast<Index>(e));
+    iface.local_face.push_back(1);
+  }
+  m.surfaces.push_back(iface);
+  return m;
+}
+
 }  // namespace rstest

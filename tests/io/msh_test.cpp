@@ -51,6 +51,9 @@ TEST_P(MshPlanar, HexRoundTripKeepsGroupsAndElementData) {
   const fs::path p = d / "hex.msh";
   write_hex_mesh(p, m, o);
   const HexMesh back = read_hex_mesh(p);
+  // hex_box has two blocks: each is a physical volume (block_0, block_1) and volume_name is not
+  // written (tests/io/blocks_test.cpp has the single-volume case).
+  m.volume_name = "volume";
   if (v.version == 22) {
     // 2.2 output has no element data (meshio cannot read it there); blocks ride on the elementary tags
     m.layer.clear();

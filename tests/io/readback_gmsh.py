@@ -57,9 +57,40 @@ def main(folder):
             if name.endswith(".msh"):
                 g = groups()
                 want = {(2, k): v for k, v in hex_exp["surfaces"].items()}
-                want[(3, hex_exp["volume"])] = hex_exp["hexes"]
+                # hex_box has two unnamed blocks: a physical volume block_<b> each, no volume group
+                want.update({(3, k): v for k, v in hex_exp["block_hexes"].items()})
                 check(f"{name} physical groups", g, want)
                 check(f"{name} quads", counts.get(3, 0), sum(hex_exp["surfaces"].values()))
+            print(f"gmsh read {name}: {len(tags)} nodes, {counts}")
+
+        # Named blocks: one physical volume per block, on one elementary volume of its own, with the
+        # block's name and exactly its hexes (element tag = hex index + 1).
+        bx = exp["blocks"]
+        for name in bx["files"]:
+            if not (name.endswith(".msh") or name.endswith(".vtk")):
+                continue
+            gmsh.clear()
+            gmsh.open(os.path.join(folder, name))
+            tags, _, _ = gmsh.model.mesh.getNodes()
+            check(f"{name} nodes", len(tags), bx["nodes"])
+            counts = elements_by_type()
+            check(f"{name} hexahedra", counts.get(5, 0), bx["hexes"])
+            if name.endswith(".msh"):
+                want = {(2, k): v for k, v in bx["surfaces"].items()}
+                want.update({(3, k): len(v["hexes"]) for k, v in bx["names"].items()})
+                check(f"{name} physical groups", groups(), want)
+                check(f"{name} volume entities", len(gmsh.model.getEntities(3)), len(bx["names"]))
+                for dim, ptag in gmsh.model.getPhysicalGroups(3):
+                    pname = gmsh.model.getPhysicalName(dim, ptag)
+                    ents = gmsh.model.getEntitiesForPhysicalGroup(dim, ptag)
+                    check(f"{name} entities of physical volume {pname}", len(ents), 1)
+                    elems = []
+                    for ent in ents:
+                        _, etags, _ = gmsh.model.mesh.getElements(3, int(ent))
+                        for e in etags:
+                            elems += [int(t) for t in e]
+                    check(f"{name} element tags of {pname}", sorted(elems),
+                          bx["names"].get(pname, {}).get("hexes"))
             print(f"gmsh read {name}: {len(tags)} nodes, {counts}")
 
         for name, want in exp["planar"].items():

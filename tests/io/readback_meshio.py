@@ -9,6 +9,96 @@ import warnings
 SKIP = 77
 
 
+def check_blocks(meshio, folder, bx, have_netcdf):
+    """The blocks samples: two named blocks interleaved in hex order, an internal interface group."""
+    import numpy as np
+
+    failures = []
+
+    def check(what, got, want):
+        if got != want:
+            failures.append(f"{what}: got {got}, expected {want}")
+
+    names = bx["names"]
+    hex_block = {}  # 1-based hex number -> block id
+    for v in names.values():
+        for h in v["hexes"]:
+            hex_block[h] = v["id"]
+    by_id = [n for n, _ in sorted(names.items(), key=lambda kv: kv[1]["id"])]
+    for name in bx["files"]:
+        path = os.path.join(folder, name)
+        if name.endswith(".exo") and not have_netcdf:
+            continue
+        m = meshio.read(path)
+        hexes = [b for b in m.cells if b.type == "hexahedron"]
+        check(f"{name} points", len(m.points), bx["nodes"])
+        check(f"{name} hexahedra", sum(len(b.data) for b in hexes), bx["hexes"])
+        if name.endswith(".msh"):
+            fd = {k: (int(v[0]), int(v[1])) for k, v in m.field_data.items()}
+            want = {k: (i + 1, 2) for i, k in enumerate(bx["surfaces"])}
+            want.update({k: (len(bx["surfaces"]) + 1 + v["id"], 3) for k, v in names.items()})
+            check(f"{name} physical names (tag, dim)", fd, want)
+            per_tag = {}
+            for arr in m.cell_data["gmsh:physical"]:
+                for t in arr:
+                    per_tag[int(t)] = per_tag.get(int(t), 0) + 1
+            got = {n: per_tag.get(tag, 0) for n, (tag, dim) in fd.items()}
+            want = dict(bx["surfaces"])
+            want.update({k: len(v["hexes"]) for k, v in names.items()})
+            check(f"{name} elements per physical group", got, want)
+            if name.startswith("blocks41"):
+                # cell sets per physical name, and the block data agrees with each cell's volume
+                sets = {k: int(sum(len(a) for a in v if a is not None)) for k, v in m.cell_sets.items()
+                        if k in names}
+                check(f"{name} cell sets", sets, {k: len(v["hexes"]) for k, v in names.items()})
+                tag_to_id = {len(bx["surfaces"]) + 1 + v["id"]: v["id"] for v in names.values()}
+                bad = 0
+                for block, phys, bdata in zip(m.cells, m.cell_data["gmsh:physical"], m.cell_data["block"]):
+                    if block.type == "hexahedron":
+                        bad += int((np.array([tag_to_id.get(int(t), -1) for t in phys]) != bdata).sum())
+                check(f"{name} hexes whose block data is not their volume's", bad, 0)
+                for field in ("layer", "block", "quality"):
+                    n = sum(len(a) for a in m.cell_data.get(field, []))
+                    check(f"{name} cell data {field} entries", n, bx["hexes"] + sum(bx["surfaces"].values()))
+        elif name.endswith(".vtu") or name.endswith(".vtk"):
+            blk = np.concatenate(m.cell_data["block"])
+            check(f"{name} hexes per block id", {int(b): int((blk == b).sum()) for b in np.unique(blk)},
+                  {v["id"]: len(v["hexes"]) for v in names.values()})
+            want_order = [hex_block[h + 1] for h in range(bx["hexes"])]
+            check(f"{name} block of each hex", [int(b) for b in blk], want_order)
+            if name.endswith(".vtu"):
+                raw = bytes(int(b) for b in m.field_data.get("block_names", []))
+                check(f"{name} field data block_names", raw.split(b"\0")[:-1], [n.encode() for n in by_id])
+        elif name.endswith(".inp"):
+            sets = {k: sorted(int(i) + 1 for a in v for i in a) for k, v in m.cell_sets.items()}
+            for n, v in names.items():
+                check(f"{name} element set {n}", sets.get(n), v["hexes"])
+            check(f"{name} element set volume", len(sets.get("volume", [])), bx["hexes"])
+        elif name.endswith(".exo"):
+            check(f"{name} element blocks", [len(b.data) for b in hexes], [len(names[n]["hexes"]) for n in by_id])
+            check(f"{name} block data per element block",
+                  [sorted({int(x) for x in a}) for a in m.cell_data["block"]], [[i] for i in range(len(by_id))])
+            import netCDF4
+
+            # Exodus HEX8 sides 1..6 (1-based corners), as hex_local_faces in docs/FORMATS.md
+            sides = [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [0, 4, 7, 3], [0, 3, 2, 1], [4, 5, 6, 7]]
+            with netCDF4.Dataset(path) as nc:
+                eb = [b"".join(n).decode().strip("\0") for n in nc.variables["eb_names"][:].data]
+                check(f"{name} element block names", eb, by_id)
+                conn = np.concatenate([np.array(nc.variables[f"connect{k + 1}"][:]) for k in range(len(eb))])
+                idmap = [int(x) for x in nc.variables["elem_num_map"][:]]
+                check(f"{name} element id map", idmap, [h for n in by_id for h in names[n]["hexes"]])
+                ss = [b"".join(n).decode().strip("\0") for n in nc.variables["ss_names"][:].data]
+                for k, n in enumerate(ss):
+                    elems = np.array(nc.variables[f"elem_ss{k + 1}"][:])
+                    side = np.array(nc.variables[f"side_ss{k + 1}"][:])
+                    faces = sorted(sorted(int(conn[e - 1][c]) for c in sides[s - 1]) for e, s in zip(elems, side))
+                    check(f"{name} side set {n}: faces of its (element, side) pairs", faces, sorted(bx["quads"][n]))
+                check(f"{name} side sets", sorted(ss), sorted(bx["surfaces"]))
+        print(f"meshio read {name}: {len(m.points)} points, {len(hexes)} hexahedron blocks")
+    return failures
+
+
 def main(folder):
     try:
         import meshio
@@ -50,9 +140,10 @@ def main(folder):
         check(f"{name} hexahedra", c.get("hexahedron", 0), hx["hexes"])
         if name.endswith(".msh"):
             names = {k: (int(v[0]), int(v[1])) for k, v in m.field_data.items()}
-            want_names = set(hx["surfaces"]) | {hx["volume"]}
+            # hex_box has two unnamed blocks: physical volumes block_0 and block_1, no volume group
+            want_names = set(hx["surfaces"]) | set(hx["block_hexes"])
             check(f"{name} physical names", set(names), want_names)
-            check(f"{name} volume dimension", names.get(hx["volume"], (0, 0))[1], 3)
+            check(f"{name} volume dimensions", {names.get(b, (0, 0))[1] for b in hx["block_hexes"]}, {3})
             check(f"{name} quads", c.get("quad", 0), sum(hx["surfaces"].values()))
             phys = m.cell_data.get("gmsh:physical")
             if phys is None:
@@ -64,7 +155,7 @@ def main(folder):
                         per_tag[int(t)] = per_tag.get(int(t), 0) + 1
                 got = {n: per_tag.get(tag, 0) for n, (tag, dim) in names.items()}
                 want = dict(hx["surfaces"])
-                want[hx["volume"]] = hx["hexes"]
+                want.update(hx["block_hexes"])
                 check(f"{name} elements per physical group", got, want)
             if name.startswith("hex41"):
                 for field in hx["cell_data"]:
@@ -114,8 +205,11 @@ def main(folder):
                     check(f"{name} side set {n} elements", bool(((elems >= 1) & (elems <= hx["hexes"])).all()), True)
                     sides[n] = len(elems)
                 check(f"{name} side sets", sides, hx["surfaces"])
-                check(f"{name} block name", b"".join(nc.variables["eb_names"][0].data).decode().strip("\0"), hx["volume"])
+                eb = [b"".join(n).decode().strip("\0") for n in nc.variables["eb_names"][:].data]
+                check(f"{name} block names", eb, sorted(hx["block_hexes"]))
         print(f"meshio read {name}: {len(m.points)} points, {c}")
+
+    failures += check_blocks(meshio, folder, exp["blocks"], have_netcdf)
 
     for name, want in exp["planar"].items():
         if name.endswith(".off") and want["quads"] > 0:

@@ -54,6 +54,25 @@ int main(int argc, char** argv) {
     hw("hex.inp", 41, false);
     if (has_exodus_support()) hw("hex.exo", 41, false);
 
+    // Two named blocks, interleaved in hex order, with an internal interface group.
+    const HexMesh blocks = rstest::two_block_box(4, 3, 5);
+    std::vector<std::string> block_files;
+    auto bw = [&](const std::string& name, int version, bool binary) {
+      MeshWriteOptions o;
+      o.msh_version = version;
+      o.binary = binary;
+      write_hex_mesh(dir / name, blocks, o);
+      block_files.push_back("\"" + name + "\"");
+    };
+    bw("blocks41.msh", 41, false);
+    bw("blocks41b.msh", 41, true);
+    bw("blocks22.msh", 22, false);
+    bw("blocks22b.msh", 22, true);
+    bw("blocks.vtu", 41, false);
+    bw("blocks.vtk", 41, false);
+    bw("blocks.inp", 41, false);
+    if (has_exodus_support()) bw("blocks.exo", 41, false);
+
     std::vector<std::string> planar;
     const PolyMesh2 tri = rstest::tri_grid(5, 4);
     const PolyMesh2 quad = rstest::quad_grid(4, 6);
@@ -91,15 +110,44 @@ int main(int argc, char** argv) {
       node_sets.push_back(fmt::format("\"{}\": {}", s.name, nodes.size()));
     }
     for (const std::string& f : hex_files) files.push_back("\"" + f + "\"");
+    std::vector<std::string> hex_blocks;  // block_<b>: hexes, for hex_box's unnamed blocks
+    for (Index b : {0, 1}) {
+      hex_blocks.push_back(
+          fmt::format("\"block_{}\": {}", b, std::count(hex.block.begin(), hex.block.end(), b)));
+    }
+    // The blocks sample: per block its id and its 1-based hex numbers; per group its quads as
+    // sorted 1-based node lists.
+    std::vector<std::string> bnames, bsurfaces, bquads;
+    for (std::size_t b = 0; b < blocks.block_names.size(); ++b) {
+      std::vector<std::size_t> ids;
+      for (std::size_t e = 0; e < blocks.block.size(); ++e) {
+        if (blocks.block[e] == static_cast<Index>(b)) ids.push_back(e + 1);
+      }
+      bnames.push_back(fmt::format("\"{}\": {{\"id\": {}, \"hexes\": [{}]}}", blocks.block_names[b], b,
+                                   fmt::join(ids, ", ")));
+    }
+    for (const FaceGroup& g : blocks.surfaces) {
+      bsurfaces.push_back(fmt::format("\"{}\": {}", g.name, g.quads.size()));
+      std::vector<std::string> qs;
+      for (Quad q : g.quads) {
+        std::sort(q.begin(), q.end());
+        qs.push_back(fmt::format("[{}, {}, {}, {}]", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1));
+      }
+      bquads.push_back(fmt::format("\"{}\": [{}]", g.name, fmt::join(qs, ", ")));
+    }
     std::ofstream out(dir / "expected.json");
     out << fmt::format(
         "{{\n\"exodus\": {},\n\"hex_files\": [{}],\n\"hex\": {{\"nodes\": {}, \"hexes\": {}, \"volume\": "
         "\"{}\", "
         "\"surfaces\": {{{}}}, \"group_nodes\": {{{}}}, \"node_sets\": {{{}}}, \"cell_data\": [\"layer\", "
         "\"block\", "
-        "\"quality\"], \"blocks\": 2}},\n\"planar\": {{{}}}\n}}\n",
+        "\"quality\"], \"blocks\": 2, \"block_hexes\": {{{}}}}},\n"
+        "\"blocks\": {{\"files\": [{}], \"nodes\": {}, \"hexes\": {}, \"names\": {{{}}}, \"surfaces\": "
+        "{{{}}}, \"quads\": {{{}}}}},\n\"planar\": {{{}}}\n}}\n",
         has_exodus_support() ? "true" : "false", fmt::join(files, ", "), hex.nodes.size(), hex.hexes.size(),
         hex.volume_name, fmt::join(surfaces, ", "), fmt::join(group_nodes, ", "), fmt::join(node_sets, ", "),
+        fmt::join(hex_blocks, ", "), fmt::join(block_files, ", "), blocks.nodes.size(), blocks.hexes.size(),
+        fmt::join(bnames, ", "), fmt::join(bsurfaces, ", "), fmt::join(bquads, ", "),
         fmt::join(planar, ",\n  "));
     if (!out) throw IoError("cannot write expected.json");
   } catch (const std::exception& e) {
