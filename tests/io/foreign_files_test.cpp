@@ -42,6 +42,23 @@ TEST(ForeignFiles, EveryFileReadsWithTheCountsItsWriterReports) {
         const HexMesh m = read_hex_mesh(p);
         EXPECT_EQ(m.nodes.size(), nodes);
         EXPECT_EQ(m.hexes.size(), cells);
+        // "@name=hexes": a block of that name (Gmsh multi-volume files, one physical volume each).
+        std::map<std::string, std::size_t> blocks;
+        for (auto it = groups.begin(); it != groups.end();) {
+          if (it->first.rfind('@', 0) == 0) {
+            blocks[it->first.substr(1)] = it->second;
+            it = groups.erase(it);
+          } else {
+            ++it;
+          }
+        }
+        if (!blocks.empty()) {
+          std::map<std::string, std::size_t> got_blocks;
+          ASSERT_EQ(m.block_names.size(), blocks.size());
+          for (Index b : m.block) ++got_blocks[m.block_names.at(static_cast<std::size_t>(b))];
+          EXPECT_EQ(got_blocks, blocks);
+          EXPECT_EQ(m.volume_name, "volume") << "named blocks leave the mesh unnamed";
+        }
         std::map<std::string, std::size_t> got;
         for (const FaceGroup& g : m.surfaces) {
           got[g.name] = g.quads.size();
@@ -51,7 +68,7 @@ TEST(ForeignFiles, EveryFileReadsWithTheCountsItsWriterReports) {
           }
         }
         EXPECT_EQ(got, groups);
-        if (!groups.empty()) {
+        if (!groups.empty() && blocks.empty()) {
           EXPECT_EQ(m.volume_name, "solid");
         }
       }

@@ -96,6 +96,39 @@ def main(folder):
                     q += sum(len(e) for t, e in zip(types, etags) if t == 3)
                 groups.append(f"{gmsh.model.getPhysicalName(dim, tag)}={q}")
             lines.append(f"{name} hex {nn} {n.get(5, 0)} " + " ".join(groups))
+        # hex blocks: two boxes fragmented into two volumes, each its own named physical volume, and
+        # the interface between them as a physical surface. Expected: "@block=hexes" per block.
+        gmsh.clear()
+        gmsh.model.add("blocks")
+        gmsh.model.occ.addBox(0, 0, 0, 1, 1, 1)
+        gmsh.model.occ.addBox(1, 0, 0, 1.5, 1, 1)
+        gmsh.model.occ.fragment([(3, 1)], [(3, 2)])
+        gmsh.model.occ.synchronize()
+        for c in gmsh.model.getEntities(1):
+            gmsh.model.mesh.setTransfiniteCurve(c[1], 4)
+        for s in gmsh.model.getEntities(2):
+            gmsh.model.mesh.setTransfiniteSurface(s[1])
+            gmsh.model.mesh.setRecombine(2, s[1])
+        vols = sorted(v[1] for v in gmsh.model.getEntities(3))
+        for v in vols:
+            gmsh.model.mesh.setTransfiniteVolume(v)
+        iface = [s[1] for s in gmsh.model.getEntities(2) if abs(gmsh.model.occ.getCenterOfMass(2, s[1])[0] - 1) < 1e-9]
+        gmsh.model.addPhysicalGroup(2, iface, 40)
+        gmsh.model.setPhysicalName(2, 40, "rod_tube")
+        for v, (ptag, pname) in zip(vols, ((31, "rod"), (32, "tube"))):
+            gmsh.model.addPhysicalGroup(3, [v], ptag)
+            gmsh.model.setPhysicalName(3, ptag, pname)
+        gmsh.model.mesh.generate(3)
+        per_block = []
+        for v, pname in zip(vols, ("rod", "tube")):
+            types, etags, _ = gmsh.model.mesh.getElements(3, v)
+            per_block.append(f"@{pname}={sum(len(e) for t, e in zip(types, etags) if t == 5)}")
+        nn, n = counts()
+        q = sum(len(e) for t, e in zip(*gmsh.model.mesh.getElements(2, iface[0])[:2]) if t == 3)
+        for version, binary in ((4.1, False), (4.1, True), (2.2, False), (2.2, True)):
+            name = f"gmsh_blocks_{version}{'b' if binary else 'a'}.msh"
+            save(name, version, binary)
+            lines.append(f"{name} hex {nn} {n.get(5, 0)} rod_tube={q} " + " ".join(per_block))
         m = meshio.read(os.path.join(folder, "gmsh_hex_4.1a.msh"))
         m = meshio.Mesh(m.points, [c for c in m.cells if c.type == "hexahedron"])
         nh = sum(len(c.data) for c in m.cells)
