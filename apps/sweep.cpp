@@ -193,8 +193,8 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
       throw CliError(fmt::format("--size must be a positive element size, got {}", a.size));
     spec.size = a.size;
   }
-  if (given("--layers-method") || given("--twist"))
-    throw CliError("--layers-method and --twist apply to a spec with a path, not to a CAD sweep");
+  if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
+  if (given("--twist")) throw CliError("--twist applies to a spec with a path, not to a CAD sweep");
   const double read_seconds = read_clock.seconds();
 #ifndef RIGIDSWEEP_HAVE_GMSH
   (void)read_seconds;
@@ -264,6 +264,9 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     fmt::print("  volume '{}'  {} quads ({}) x {} layers = {} hexes; projection {}; min SJ {}\n",
                v.classification.name, v.source_quads, v.source_mesh, v.layers, v.hexes,
                stage_line(v.projection), short_number(v.min_scaled_jacobian));
+  for (const CadVolumeReport& v : result.volumes)
+    for (const std::string& n : v.notes)
+      fmt::print("  note          volume '{}': {}\n", v.classification.name, n);
   fmt::print("  hexes         {} hexes, {} nodes, inverted {}\n", result.mesh.n_hexes(),
              result.mesh.n_nodes(), quality.n_inverted);
   fmt::print("  quality       scaled Jacobian min {} mean {}", short_number(quality.scaled_jacobian.min),

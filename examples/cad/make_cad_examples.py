@@ -74,6 +74,19 @@ def loft_circle_square():
     return {v[0][1]: "loft"}
 
 
+def twisted_loft(twist_deg=75.0, n=4):
+    """A square section turned by twist_deg along z in [0, 2], lofted smoothly through n + 1 sections."""
+    wires = []
+    for k in range(n + 1):
+        a = math.radians(twist_deg * k / n)
+        z = 2.0 * k / n
+        pts = [(0.5 * math.cos(a + math.radians(c)) * math.sqrt(2), 0.5 * math.sin(a + math.radians(c)) * math.sqrt(2), z)
+               for c in CORNERS]
+        wires.append(polygon_wire(pts))
+    v = occ.addThruSections(wires, makeSolid=True, makeRuled=False)
+    return {v[0][1]: "twisted"}
+
+
 def revolve():
     pts = [occ.addPoint(*p) for p in [(1, 0, 0), (1.6, 0, 0), (1.6, 0, 0.4), (1, 0, 0.4)]]
     lines = [occ.addLine(pts[i], pts[(i + 1) % 4]) for i in range(4)]
@@ -270,7 +283,7 @@ def build(outdir, name, builder, *args):
 EXAMPLES = [
     ("cylinder", cylinder), ("loft_circle_square", loft_circle_square), ("revolve", revolve),
     ("bent_pipe", bent_pipe), ("domed_cylinder", domed_cylinder), ("plate_hole_loft", plate_hole_loft),
-    ("rod_in_tube", rod_in_tube), ("stacked", stacked), ("box_boss", box_boss),
+    ("rod_in_tube", rod_in_tube), ("stacked", stacked), ("box_boss", box_boss), ("twisted_loft", twisted_loft),
 ]
 
 

@@ -489,8 +489,9 @@ CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string&
   const JsonDoc doc = config_detail::parse_json(json_text, file_name);
   const JsonReader r(doc);
   const Json& root = doc.root;
-  r.expect_object(
-      root, "", {"description", "geometry", "size", "layers", "volumes", "projection", "deform", "untangle"});
+  r.expect_object(root, "",
+                  {"description", "geometry", "size", "layers", "volumes", "projection", "layers_method",
+                   "deform", "untangle"});
   if (!root.contains("geometry")) r.fail("", "missing key \"geometry\"");
   CadSweepSpec s;
   if (root.contains("description")) (void)r.get_string(root["description"], "/description");
@@ -522,6 +523,8 @@ CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string&
   }
   if (root.contains("projection"))
     s.projection = get_enum(r, root["projection"], "/projection", parse_projection_method);
+  if (root.contains("layers_method"))
+    s.layers_method = get_enum(r, root["layers_method"], "/layers_method", parse_layers_method);
   if (root.contains("deform")) config_detail::apply_deform_options(r, root["deform"], "/deform", s.deform);
   if (root.contains("untangle")) parse_untangle(r, root["untangle"], "/untangle", s.untangle);
   with_location(doc, "", [&] { check_cad_spec(s); });
@@ -557,7 +560,8 @@ std::string cad_sweep_report_json(const CadSweepSpec& spec, const CadSweepResult
                     {"hexes", v.hexes},
                     {"projection", stage_json(v.projection)},
                     {"min_scaled_jacobian", number(v.min_scaled_jacobian)},
-                    {"worst_hex", v.worst_hex}});
+                    {"worst_hex", v.worst_hex},
+                    {"notes", v.notes}});
   j["volumes"] = std::move(vols);
   j["hexes"] = {{"nodes", res.mesh.n_nodes()}, {"hexes", res.mesh.n_hexes()}};
   const CadSweepTimes& t = res.times;
@@ -568,7 +572,17 @@ std::string cad_sweep_report_json(const CadSweepSpec& spec, const CadSweepResult
                 {"check", number(t.check)},         {"in_gmsh", number(t.in_gmsh)},
                 {"sweep_total", number(t.total)},   {"write", number(ctx.write_seconds)}};
   j["notes"] = res.notes;
-  if (ctx.quality) j["quality"] = config_detail::quality_report_to_json(*ctx.quality);
+  if (ctx.quality) {
+    j["quality"] = config_detail::quality_report_to_json(*ctx.quality);
+    // Name the volume of each worst hex.
+    for (auto& w : j["quality"]["worst"]) {
+      const auto id = w["id"].get<std::int64_t>();
+      if (id < 0 || id >= res.mesh.n_hexes()) continue;
+      const Index b = res.mesh.block.empty() ? 0 : res.mesh.block[static_cast<std::size_t>(id)];
+      if (b >= 0 && static_cast<std::size_t>(b) < res.classification.volumes.size())
+        w["volume"] = res.classification.volumes[static_cast<std::size_t>(b)].name;
+    }
+  }
   return j.dump(2) + "\n";
 }
 

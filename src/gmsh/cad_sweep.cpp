@@ -85,6 +85,34 @@ Frame plane_frame(const std::vector<Vec3>& pts, const Vec3& dir) {
   return f;
 }
 
+/// The rotation and shift that put the points y onto x in the least-squares sense (no reflection,
+/// no scale: the projection's energy is the judge of the shape).
+struct Fit {
+  Eigen::Matrix2d R = Eigen::Matrix2d::Identity();
+  Vec2 cx = Vec2::Zero(), cy = Vec2::Zero();
+  Vec2 to_source(const Vec2& q) const { return R * (q - cy) + cx; }
+  Vec2 to_target(const Vec2& p) const { return R.transpose() * (p - cx) + cy; }
+};
+
+Fit fit_rotation(const std::vector<Vec2>& x, const std::vector<Vec2>& y) {
+  Fit f;
+  for (std::size_t b = 0; b < x.size(); ++b) {
+    f.cx += x[b];
+    f.cy += y[b];
+  }
+  f.cx /= static_cast<double>(x.size());
+  f.cy /= static_cast<double>(x.size());
+  double sdot = 0.0, scross = 0.0;
+  for (std::size_t b = 0; b < x.size(); ++b) {
+    const Vec2 a = y[b] - f.cy, p = x[b] - f.cx;
+    sdot += a.dot(p);
+    scross += cross2(a, p);
+  }
+  const double th = std::atan2(scross, sdot);
+  f.R << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+  return f;
+}
+
 class CadSweeper {
 public:
   CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadSweepResult& result, GmshClock& clock)
@@ -557,25 +585,14 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   for (const Quad& q : quads) flat.faces.push_back(Face::quad(q[0], q[1], q[2], q[3]));
   std::vector<Vec2> y;
   for (Index k : boundary) y.push_back(ft.to2(nodes_.x[sz(ring_node(k, L))]));
-  // Rotate and move the target outline onto the source (least squares, no reflection).
-  Vec2 cx = Vec2::Zero(), cy = Vec2::Zero();
-  for (std::size_t b = 0; b < boundary.size(); ++b) {
-    cx += flat.points[sz(boundary[b])];
-    cy += y[b];
-  }
-  cx /= static_cast<double>(boundary.size());
-  cy /= static_cast<double>(boundary.size());
-  double sdot = 0.0, scross = 0.0;
-  for (std::size_t b = 0; b < boundary.size(); ++b) {
-    const Vec2 a = y[b] - cy, x = flat.points[sz(boundary[b])] - cx;
-    sdot += a.dot(x);
-    scross += cross2(a, x);
-  }
-  const double th = std::atan2(scross, sdot);
-  Eigen::Matrix2d Rm;
-  Rm << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
+  const std::vector<Vec2> flat_boundary = [&] {
+    std::vector<Vec2> v;
+    for (Index k : boundary) v.push_back(flat.points[sz(k)]);
+    return v;
+  }();
+  const Fit fit = fit_rotation(flat_boundary, y);
   std::vector<Vec2> handles;
-  for (const Vec2& v : y) handles.push_back(Rm * (v - cy) + cx);
+  for (const Vec2& v : y) handles.push_back(fit.to_source(v));
   ProjectionResult proj;
   try {
     proj = project_face(flat, boundary, handles, spec_.projection, spec_.deform, spec_.untangle, true);
@@ -598,7 +615,7 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   for (Index k = 0; k < nl; ++k)
     if (tgt.nodes[sz(k)] < 0) {
       inner.push_back(k);
-      const Vec3 p = ft.to3(Rm.transpose() * (proj.positions[sz(k)] - cx) + cy);
+      const Vec3 p = ft.to3(fit.to_target(proj.positions[sz(k)]));
       for (int d = 0; d < 3; ++d) xyz.push_back(p[d]);
     }
   if (!inner.empty()) {
@@ -691,6 +708,61 @@ void CadSweeper::sweep_volume(std::size_t vi) {
             Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
         layer_ids[sz(j)][sz(k)] =
             nodes_.add(blend + aff.transpose() + r.row(static_cast<Index>(s)).transpose());
+      }
+    }
+  }
+  // A blend can fold where the rings turn or bend much between the ends: then each interior layer
+  // is a projection of its own, with its ring as the hard handles (in the ring's plane; the
+  // blend's height above that plane is kept).
+  if (L >= 2 && !inner.empty()) {
+    const auto inverted_in_volume = [&]() {
+      std::vector<Hex> hs;
+      for (Index j = 0; j < L; ++j)
+        for (const Quad& q : quads) {
+          Hex h;
+          for (int k = 0; k < 4; ++k) {
+            h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
+            h[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
+          }
+          hs.push_back(h);
+        }
+      Index n = 0;
+      for (double v : hex_scaled_jacobians(nodes_.x, hs))
+        if (!(v > 0.0)) ++n;
+      return n;
+    };
+    const bool always = spec_.layers_method == LayersMethod::deform;
+    if (const Index bad = always ? 0 : inverted_in_volume(); always || bad > 0) {
+      if (!always)
+        rep.notes.push_back(
+            fmt::format("the layer blend left {} inverted hexes: every interior layer was "
+                        "projected from its ring instead",
+                        bad));
+      for (Index j = 1; j < L; ++j) {
+        std::vector<Vec3> ring3;
+        Vec3 d = Vec3::Zero();
+        for (Index k : boundary) {
+          ring3.push_back(nodes_.x[sz(ring_node(k, j))]);
+          d += nodes_.x[sz(ring_node(k, j + 1))] - nodes_.x[sz(ring_node(k, j - 1))];
+        }
+        const Frame fj = plane_frame(ring3, d);
+        std::vector<Vec2> yj;
+        for (const Vec3& p : ring3) yj.push_back(fj.to2(p));
+        const Fit fj_fit = fit_rotation(flat_boundary, yj);
+        std::vector<Vec2> hj;
+        for (const Vec2& v : yj) hj.push_back(fj_fit.to_source(v));
+        ProjectionResult pj;
+        try {
+          pj = project_face(flat, boundary, hj, spec_.projection, spec_.deform, spec_.untangle, true);
+        } catch (const NoValidResultError& e) {
+          throw NoValidResultError(
+              fmt::format("volume '{}': interior layer {} of {}: {}", c.name, j, L, e.what()), e.element());
+        }
+        for (Index k : inner) {
+          Vec3& x = nodes_.x[sz(layer_ids[sz(j)][sz(k)])];
+          const double h = (x - fj.o).dot(fj.n);
+          x = fj.to3(fj_fit.to_target(pj.positions[sz(k)])) + h * fj.n;
+        }
       }
     }
   }
@@ -845,13 +917,20 @@ Index auto_layers(const CadTopology& topo, const CadVolumeClass& c, double size)
 void assign_layers(const CadSweepSpec& spec, CadClassification& cls) {
   const std::size_t nv = cls.volumes.size();
   util::DisjointSets sets(static_cast<Index>(nv));
-  std::map<int, std::size_t> side_owner;
+  std::map<int, std::pair<std::size_t, int>> side_owner;  // side curve -> (volume, its linking face)
+  std::vector<std::string> joins;                         // how the volumes are joined, for messages
   for (std::size_t i = 0; i < nv; ++i)
     for (const LinkingFace& l : cls.volumes[i].linking)
       for (const CadLoop* run : {&l.right, &l.left})
         for (const CadLoopCurve& k : *run) {
-          auto [it, fresh] = side_owner.try_emplace(k.curve, i);
-          if (!fresh) sets.unite(static_cast<Index>(it->second), static_cast<Index>(i));
+          auto [it, fresh] = side_owner.try_emplace(k.curve, std::pair{i, l.face});
+          if (!fresh && it->second.first != i &&
+              sets.find(static_cast<Index>(it->second.first)) != sets.find(static_cast<Index>(i))) {
+            sets.unite(static_cast<Index>(it->second.first), static_cast<Index>(i));
+            joins.push_back(fmt::format("'{}' (face {}) and '{}' (face {}) share side curve {}",
+                                        cls.volumes[it->second.first].name, it->second.second,
+                                        cls.volumes[i].name, l.face, k.curve));
+          }
         }
   std::vector<Index> wanted(nv, 0);
   for (std::size_t i = 0; i < nv; ++i) {
@@ -871,12 +950,11 @@ void assign_layers(const CadSweepSpec& spec, CadClassification& cls) {
       if (it != group_layers.end() && group_setter.count(r) && it->second != wanted[i]) {
         // Name a curve the two share, through the chain of volumes.
         throw InvalidInputError(fmt::format(
-            "{}: layer counts conflict: volume '{}' asks for {} layers and volume '{}' for {}, but their "
-            "sides "
-            "are joined through shared linking faces (the volumes meeting along a shared edge must have the "
-            "same number of layers)",
-            cls.topology.file, cls.volumes[group_setter[r]].name, it->second, cls.volumes[i].name,
-            wanted[i]));
+            "{}: layer counts conflict: volume '{}' asks for {} layers and volume '{}' for {}, but the "
+            "volumes meeting along a shared side curve must have the same number of layers ({}); give one "
+            "count for them",
+            cls.topology.file, cls.volumes[group_setter[r]].name, it->second, cls.volumes[i].name, wanted[i],
+            joins.empty() ? std::string("shared linking faces") : joins.front()));
       }
       group_layers[r] = wanted[i];
       group_setter[r] = i;
@@ -893,6 +971,22 @@ void assign_layers(const CadSweepSpec& spec, CadClassification& cls) {
     if (cls.volumes[i].sweepable) cls.layers[i] = group_layers[sets.find(static_cast<Index>(i))];
 }
 
+/// The model's diagonal / 30, or smaller where a cap has a small loop (a pin, a hole): at least
+/// 12 elements around every loop of every source and target.
+double automatic_size(const CadClassification& cls) {
+  double size = cls.topology.model_size / 30.0;
+  for (const CadVolumeClass& c : cls.volumes) {
+    if (!c.sweepable) continue;
+    for (int f : {c.source, c.target})
+      for (const CadLoop& loop : cls.topology.faces.at(f).loops) {
+        double length = 0.0;
+        for (const CadLoopCurve& k : loop) length += cls.topology.curves.at(k.curve).length;
+        if (length > 0.0) size = std::min(size, length / 12.0);
+      }
+  }
+  return size;
+}
+
 CadClassification classify_in_session(const CadSweepSpec& spec, GmshClock& clock) {
   check_cad_spec(spec);
   CadClassification cls;
@@ -902,7 +996,7 @@ CadClassification classify_in_session(const CadSweepSpec& spec, GmshClock& clock
   cls.import_seconds = w.seconds();
   w.restart();
   cls.volumes = classify_volumes(cls.topology, spec.volumes);
-  cls.size = spec.size > 0.0 ? spec.size : cls.topology.model_size / 30.0;
+  cls.size = spec.size > 0.0 ? spec.size : automatic_size(cls);
   assign_layers(spec, cls);
   cls.classify_seconds = w.seconds();
   return cls;

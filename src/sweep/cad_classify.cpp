@@ -334,6 +334,10 @@ void check_cad_spec(const CadSweepSpec& spec) {
         fmt::format("size: must be a positive element size, or 0 for automatic (got {})", spec.size));
   if (spec.layers < 0)
     throw InvalidInputError(fmt::format("layers: must be at least 1 (got {})", spec.layers));
+  if (spec.layers_method != LayersMethod::automatic && spec.layers_method != LayersMethod::deform)
+    throw InvalidInputError(fmt::format(
+        "layers_method: the CAD sweep places its interior layers with \"auto\" or \"deform\", not \"{}\"",
+        to_string(spec.layers_method)));
   for (const auto& [key, c] : spec.volumes)
     if (c.layers < 0)
       throw InvalidInputError(fmt::format("volumes.{}.layers: must be at least 1 (got {})", key, c.layers));

@@ -111,6 +111,10 @@ struct CadSweepSpec {
   /// Per volume (by tag or name).
   std::map<std::string, CadVolumeChoice> volumes;
   ProjectionMethod projection = ProjectionMethod::paper;
+  /// automatic: the blend of the end faces corrected by the rings (affine part exact, the rest by a
+  /// Laplace solve), and where that folds a volume, every interior layer projected from its ring;
+  /// deform: every interior layer projected from its ring. Other methods are refused.
+  LayersMethod layers_method = LayersMethod::automatic;
   DeformOptions deform = default_sweep_deform_options();
   UntangleOptions untangle;
 };

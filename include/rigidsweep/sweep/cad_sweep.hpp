@@ -32,6 +32,7 @@ struct CadVolumeReport {
   StageReport projection;  ///< the projection of the source mesh onto the target face
   double min_scaled_jacobian = 0.0;
   Index worst_hex = -1;  ///< index into the whole mesh
+  std::vector<std::string> notes;
 };
 
 struct CadSweepTimes {
