@@ -27,7 +27,8 @@ if(HTTPLIB_FOUND)
   set(assets
     "/|text/html|${web}/index.html"
     "/app.js|text/javascript|${web}/app.js"
-    "/sweep.js|text/javascript|${web}/sweep.js")
+    "/sweep.js|text/javascript|${web}/sweep.js"
+    "/cad.js|text/javascript|${web}/cad.js")
   set(RIGIDSWEEP_SERVE_THREE 0)
   if(EXISTS ${three}/build/three.module.js AND EXISTS ${three}/build/three.core.js
      AND EXISTS ${three}/examples/jsm/controls/OrbitControls.js)

@@ -1,4 +1,4 @@
-// `rigidsweep serve [MESH | SPEC.json] [--port P]` (docs/SERVE.md): a local web page that drags
+// `rigidsweep serve [MESH | SPEC.json | PART.step] [--port P]` (docs/SERVE.md): a local web page that drags
 // handles of a planar mesh and inspects swept hex meshes. The server owns the solvers
 // (serve_session.hpp); the page only draws. Bound to 127.0.0.1 only.
 #include <fmt/format.h>
@@ -141,15 +141,23 @@ public:
     if (path_text.empty()) throw ApiError{400, "'path' is empty"};
     if (!fs::exists(path, ec)) throw IoError(fmt::format("cannot open '{}': no such file", path_text));
     if (fs::is_directory(path, ec)) throw IoError(fmt::format("cannot open '{}': it is a folder", path_text));
+    if (is_cad_file(path)) {
+      CadSweepSpec spec;
+      spec.file = path_text;
+      return open_cad(std::move(spec), path_text);
+    }
     if (path.extension() == ".json") {
       if (is_handle_file(path)) return open_handles(path);
+      if (spec_names_geometry(read_text(path), path_text))
+        return open_cad(read_cad_sweep_spec(path), path_text);
       SweepOptions options;
 #ifdef RIGIDSWEEP_HAVE_GMSH
       options.outline_mesher = mesh_outline_quads;
 #endif
-      auto s = std::make_unique<serve::SweepSession>(path, options);
+      auto s = std::make_shared<serve::SweepSession>(path, options);
       Json j = s->json();
       sweep_ = std::move(s);
+      close_cad();
       mode_ = "sweep";
       return {{"kind", "sweep"}, {"sweep", std::move(j)}};
     }
@@ -161,12 +169,37 @@ public:
     return {{"kind", "mesh"}, {"mesh", std::move(j)}};
   }
 
+  /// Sweeps the open CAD model (once) and makes its hex mesh the sweep view's.
+  Json mesh_cad() {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    serve::CadSession& c = cad();
+    c.mesh();
+    sweep_ = c.mesh_view();
+    mode_ = "sweep";
+    return {{"kind", "sweep"}, {"sweep", sweep_->json()}};
+#else
+    cad();  // 409: there is none
+    return {};
+#endif
+  }
+
+  Json cad_json() {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    return cad().json();
+#else
+    cad();
+    return {};
+#endif
+  }
+
   Json info() const {
     return {{"version", RIGIDSWEEP_VERSION},
             {"three", serve_has_three()},
             {"mode", mode_},
             {"has_mesh", deform_ != nullptr},
             {"has_sweep", sweep_ != nullptr},
+            {"has_cad", has_cad()},
+            {"gmsh", have_gmsh()},
             {"drag", {{"max_iterations", drag_.max_iterations}, {"budget_ms", drag_.budget_seconds * 1e3}}},
             {"methods", {"paper", "arap", "siiv", "igarashi", "affine", "laplace"}}};
   }
@@ -175,12 +208,75 @@ public:
     if (!deform_) throw ApiError{409, "no planar mesh is open: open one first"};
     return *deform_;
   }
-  serve::SweepSession& sweep() {
-    if (!sweep_) throw ApiError{409, "no sweep is open: open a sweep spec (.json) first"};
+  const serve::HexView& sweep() {
+    if (!sweep_)
+      throw ApiError{409, has_cad() ? "the CAD model is not meshed yet: press Mesh first"
+                                    : "no sweep is open: open a sweep spec (.json) or a CAD file first"};
     return *sweep_;
   }
 
 private:
+  static constexpr bool have_gmsh() {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    return true;
+#else
+    return false;
+#endif
+  }
+
+  static std::string read_text(const fs::path& path) {
+    std::ifstream in(path);
+    if (!in) throw IoError(fmt::format("cannot read '{}'", path.string()));
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+
+  /// Reads and classifies a CAD model (a file, or a spec with "geometry") and triangulates its
+  /// faces for the page. Without the Gmsh module: a clear error, the session unchanged.
+  Json open_cad(CadSweepSpec spec, const std::string& name) {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    // Stop a long sweep when the server is asked to stop (Ctrl-C, SIGTERM).
+    spec.deform.on_iteration = [](const IterationInfo&) { return !interrupt_requested(); };
+    spec.untangle.should_continue = [](const UntangleProgress&) { return !interrupt_requested(); };
+    auto c = std::make_unique<serve::CadSession>(std::move(spec), name);
+    Json j = c->json();
+    cad_ = std::move(c);
+    sweep_.reset();  // the sweep view shows this model's mesh once it is meshed
+    mode_ = "cad";
+    return {{"kind", "cad"}, {"cad", std::move(j)}};
+#else
+    throw InvalidInputError(fmt::format(
+        "{}: opening a CAD model (.step .stp .iges .igs .brep, or a spec with \"geometry\") needs the Gmsh "
+        "module, and this build of rigidsweep has none (rebuild with the Gmsh SDK, RIGIDSWEEP_WITH_GMSH)",
+        spec.file.empty() ? name : spec.file));
+#endif
+  }
+
+  bool has_cad() const {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    return cad_ != nullptr;
+#else
+    return false;
+#endif
+  }
+
+  void close_cad() {
+#ifdef RIGIDSWEEP_HAVE_GMSH
+    cad_.reset();
+#endif
+  }
+
+#ifdef RIGIDSWEEP_HAVE_GMSH
+  serve::CadSession& cad() {
+    if (!cad_)
+      throw ApiError{409, "no CAD model is open: open a .step, .stp, .iges, .igs or .brep file first"};
+    return *cad_;
+  }
+#else
+  [[noreturn]] static void cad() {
+    throw ApiError{409, "no CAD model is open (this build has no Gmsh module to read one)"};
+  }
+#endif
+
   static bool is_handle_file(const fs::path& path) {
     std::ifstream in(path);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -208,7 +304,10 @@ private:
 
   serve::DragSettings drag_;
   std::unique_ptr<serve::DeformSession> deform_;
-  std::unique_ptr<serve::SweepSession> sweep_;
+  std::shared_ptr<const serve::HexView> sweep_;
+#ifdef RIGIDSWEEP_HAVE_GMSH
+  std::unique_ptr<serve::CadSession> cad_;
+#endif
   std::string mode_ = "none";
 };
 
@@ -286,6 +385,11 @@ void add_routes(httplib::Server& server, ServeState& state, std::mutex& m) {
               }));
   server.Get("/api/mesh", api(m, [&](const httplib::Request&) { return state.deform().mesh_json(); }));
   server.Get("/api/sweep", api(m, [&](const httplib::Request&) { return state.sweep().json(); }));
+  server.Get("/api/cad", api(m, [&](const httplib::Request&) { return state.cad_json(); }));
+  server.Post("/api/cad/mesh", api(m, [&](const httplib::Request& req) {
+                const Body b(req, {});
+                return state.mesh_cad();
+              }));
   server.Get("/api/state", api(m, [&](const httplib::Request&) { return state.deform().state_json(); }));
 
   server.Post("/api/handles", api(m, [&](const httplib::Request& req) {
@@ -438,10 +542,12 @@ void add_serve_command(CLI::App& app) {
       "serve",
       "Serve a local web page (127.0.0.1) to drag handles of a planar mesh and inspect swept hex meshes.");
   sub->footer(
-      "\nOpen the printed URL in a browser. INPUT is a planar mesh (.obj .off .msh .vtk .vtu) or a sweep\n"
-      "spec (.json); others can be opened from the page. Stop with Ctrl-C. See docs/SERVE.md.\n"
+      "\nOpen the printed URL in a browser. INPUT is a planar mesh (.obj .off .msh .vtk .vtu), a sweep spec\n"
+      "(.json) or a CAD model (.step .stp .iges .igs .brep, or a spec with \"geometry\"; needs the Gmsh\n"
+      "module); others can be opened from the page. Stop with Ctrl-C. See docs/SERVE.md.\n"
       "Example: rigidsweep serve examples/figure.msh --port 8017");
-  sub->add_option("INPUT", args->input, "Planar mesh or sweep spec to open first")->type_name("FILE");
+  sub->add_option("INPUT", args->input, "Planar mesh, sweep spec or CAD model to open first")
+      ->type_name("FILE");
   sub->add_option("--port", args->port, "Port on 127.0.0.1 (0: a free one, printed on stdout)")
       ->capture_default_str();
   sub->add_option("--drag-iterations", args->drag_iterations, "Most iterations per drag update")

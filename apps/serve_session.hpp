@@ -5,11 +5,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iterator>
 #include <limits>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <rigidsweep/config/deform_report.hpp>
@@ -280,9 +283,46 @@ private:
   std::optional<DeformResult> last_;
 };
 
+/// What the sweep view shows of a hex mesh: the hexes, each one's layer and scaled Jacobian, the
+/// worst elements, outlines to draw on top and the report. `quality` must keep its elements.
+inline Json hex_view_json(const std::string& name, const HexMesh& m, const QualityReport& quality,
+                          Json outlines, Json report) {
+  Json nodes = Json::array(), hexes = Json::array(), sj = Json::array();
+  for (const Vec3& p : m.nodes) nodes.push_back(p.x()), nodes.push_back(p.y()), nodes.push_back(p.z());
+  for (const Hex& h : m.hexes)
+    for (Index v : h) hexes.push_back(v);
+  for (const ElementMetrics& e : quality.elements) sj.push_back(number(e.scaled_jacobian));
+  Json worst = Json::array();
+  for (const WorstElement& w : quality.worst)
+    worst.push_back({{"id", w.id},
+                     {"layer", w.layer},
+                     {"scaled_jacobian", number(w.scaled_jacobian)},
+                     {"centroid", {w.centroid.x(), w.centroid.y(), w.centroid.z()}}});
+  Index n_layers = 0;
+  for (Index l : m.layer) n_layers = std::max(n_layers, l + 1);
+  return {{"name", name},
+          {"nodes", std::move(nodes)},
+          {"hexes", std::move(hexes)},
+          {"layer", m.layer},
+          {"n_layers", n_layers},
+          {"scaled_jacobian", std::move(sj)},
+          {"min_scaled_jacobian", number(quality.scaled_jacobian.min)},
+          {"n_inverted", quality.n_inverted},
+          {"worst", std::move(worst)},
+          {"outlines", std::move(outlines)},
+          {"report", std::move(report)}};
+}
+
+/// A hex mesh the sweep view shows (a planar-spec sweep, or a meshed CAD model).
+class HexView {
+public:
+  virtual ~HexView() = default;
+  virtual Json json() const = 0;
+};
+
 /// A swept hex mesh with what the sweep view shows. `worst_count` matches `rigidsweep quality`'s
 /// default --worst, so the page lists the same elements.
-class SweepSession {
+class SweepSession : public HexView {
 public:
   explicit SweepSession(const std::filesystem::path& spec_path, SweepOptions options = {},
                         int worst_count = 10)
@@ -304,32 +344,8 @@ public:
   const SweepResult& result() const noexcept { return result_; }
   const QualityReport& quality() const noexcept { return quality_; }
 
-  Json json() const {
-    const HexMesh& m = result_.mesh;
-    Json nodes = Json::array(), hexes = Json::array(), sj = Json::array();
-    for (const Vec3& p : m.nodes) nodes.push_back(p.x()), nodes.push_back(p.y()), nodes.push_back(p.z());
-    for (const Hex& h : m.hexes)
-      for (Index v : h) hexes.push_back(v);
-    for (const ElementMetrics& e : quality_.elements) sj.push_back(number(e.scaled_jacobian));
-    Json worst = Json::array();
-    for (const WorstElement& w : quality_.worst)
-      worst.push_back({{"id", w.id},
-                       {"layer", w.layer},
-                       {"scaled_jacobian", number(w.scaled_jacobian)},
-                       {"centroid", {w.centroid.x(), w.centroid.y(), w.centroid.z()}}});
-    Index n_layers = 0;
-    for (Index l : m.layer) n_layers = std::max(n_layers, l + 1);
-    return {{"name", name_},
-            {"nodes", std::move(nodes)},
-            {"hexes", std::move(hexes)},
-            {"layer", m.layer},
-            {"n_layers", n_layers},
-            {"scaled_jacobian", std::move(sj)},
-            {"min_scaled_jacobian", number(quality_.scaled_jacobian.min)},
-            {"n_inverted", quality_.n_inverted},
-            {"worst", std::move(worst)},
-            {"outlines", outlines()},
-            {"report", Json::parse(report_)}};
+  Json json() const override {
+    return hex_view_json(name_, result_.mesh, quality_, outlines(), Json::parse(report_));
   }
 
 private:
@@ -361,5 +377,195 @@ private:
   QualityReport quality_;
   std::string report_;
 };
+
+#ifdef RIGIDSWEEP_HAVE_GMSH
+/// The boundary loops of a set of quads (edges used by one quad only, chained), as 3-D points.
+/// Quads listed twice (a face between two volumes) count once.
+inline Json quad_set_outline(const HexMesh& m, const std::vector<Quad>& quads) {
+  std::set<std::array<Index, 4>> seen;
+  std::map<std::pair<Index, Index>, int> uses;
+  for (const Quad& q : quads) {
+    std::array<Index, 4> key = q;
+    std::sort(key.begin(), key.end());
+    if (!seen.insert(key).second) continue;
+    for (int k = 0; k < 4; ++k) {
+      const Index a = q[static_cast<std::size_t>(k)], b = q[static_cast<std::size_t>((k + 1) % 4)];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  }
+  std::map<Index, std::vector<Index>> next;
+  for (const auto& [e, n] : uses)
+    if (n == 1) next[e.first].push_back(e.second), next[e.second].push_back(e.first);
+  Json loops = Json::array();
+  std::set<Index> done;
+  for (const auto& [start, around] : next) {
+    if (done.count(start)) continue;
+    Json loop = Json::array();
+    Index at = start, from = -1;
+    while (at >= 0 && done.insert(at).second) {
+      const Vec3& p = m.nodes[static_cast<std::size_t>(at)];
+      loop.push_back({p.x(), p.y(), p.z()});
+      Index to = -1;
+      for (Index n : next[at])
+        if (n != from && !done.count(n)) {
+          to = n;
+          break;
+        }
+      from = at;
+      at = to;
+    }
+    if (loop.size() >= 2) loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+/// A CAD model's hex mesh (sweep_cad) for the sweep view: the outlines are each volume's source
+/// (blue) and target (magenta) face boundaries, the report is `rigidsweep sweep --report`'s.
+class CadMeshView : public HexView {
+public:
+  CadMeshView(const CadSweepSpec& spec, std::string name, int worst_count = 10) : name_(std::move(name)) {
+    result_ = sweep_cad(spec);
+    QualityOptions q;
+    q.worst_count = worst_count;
+    q.keep_elements = true;
+    quality_ = hex_quality_report(result_.mesh, q);
+    SweepReportContext context;
+    context.spec_file = name_;
+    QualityReport summary = quality_;
+    summary.elements.clear();
+    context.quality = &summary;
+    report_ = cad_sweep_report_json(spec, result_, context);
+  }
+
+  const CadSweepResult& result() const noexcept { return result_; }
+  const QualityReport& quality() const noexcept { return quality_; }
+
+  Json json() const override {
+    Json source = Json::array(), target = Json::array();
+    const HexMesh& m = result_.mesh;
+    const auto face_loops = [&](int face, Json& into) {
+      for (std::size_t k = 0; k < m.surfaces.size() && k < result_.surface_face.size(); ++k)
+        if (result_.surface_face[k] == face)
+          for (auto& loop : quad_set_outline(m, m.surfaces[k].quads)) into.push_back(std::move(loop));
+    };
+    for (const CadVolumeReport& v : result_.volumes) {
+      face_loops(v.classification.source, source);
+      face_loops(v.classification.target, target);
+    }
+    return hex_view_json(name_, m, quality_, {{"source", std::move(source)}, {"target", std::move(target)}},
+                         Json::parse(report_));
+  }
+
+private:
+  std::string name_;
+  CadSweepResult result_;
+  QualityReport quality_;
+  std::string report_;
+};
+
+/// A CAD model opened in serve: its classification (classify_cad, as `rigidsweep sweep --dry-run`)
+/// and a coarse triangulation of every face (preview_cad), so the page can colour each volume's
+/// source, target and linking faces before anything is meshed; mesh() then sweeps it.
+class CadSession {
+public:
+  CadSession(CadSweepSpec spec, std::string name) : name_(std::move(name)), spec_(std::move(spec)) {
+    classification_ = classify_cad(spec_);
+    preview_ = preview_cad(spec_);
+    // Both import the file the same way, so the tags agree; say so if they ever do not.
+    std::set<int> shown;
+    for (const CadFaceTriangulation& f : preview_.faces) shown.insert(f.face);
+    for (const auto& [tag, face] : classification_.topology.faces)
+      if (!shown.count(tag))
+        throw Error(fmt::format("{}: face {} of the classification has no triangulation", spec_.file, tag));
+  }
+
+  const std::string& name() const noexcept { return name_; }
+  const CadSweepSpec& spec() const noexcept { return spec_; }
+  const CadClassification& classification() const noexcept { return classification_; }
+  const CadPreview& preview() const noexcept { return preview_; }
+  int sweepable_volumes() const {
+    int n = 0;
+    for (const CadVolumeClass& c : classification_.volumes) n += c.sweepable ? 1 : 0;
+    return n;
+  }
+
+  /// A face's role in a volume: "source", "target", "linking", or "unsweepable" for every face of a
+  /// volume that cannot be swept.
+  static std::string role(const CadVolumeClass& c, int face) {
+    if (!c.sweepable) return "unsweepable";
+    if (face == c.source) return "source";
+    if (face == c.target) return "target";
+    for (const LinkingFace& l : c.linking)
+      if (l.face == face) return "linking";
+    return "other";  // not expected: every other face of a sweepable volume is a linking face
+  }
+
+  Json json() const {
+    const CadTopology& topo = classification_.topology;
+    Json volumes = Json::array();
+    std::map<int, Json> roles;  // face -> [{volume, role}]
+    for (std::size_t i = 0; i < classification_.volumes.size(); ++i) {
+      const CadVolumeClass& c = classification_.volumes[i];
+      const CadVolume& v = topo.volumes[i];
+      Json link = Json::array();
+      for (const LinkingFace& l : c.linking) link.push_back(l.face);
+      Json j = {{"volume", c.volume},
+                {"name", c.name},
+                {"sweepable", c.sweepable},
+                {"reason", c.reason},
+                {"faces", v.faces},
+                {"source", c.source},
+                {"target", c.target},
+                {"linking", std::move(link)},
+                {"layers", i < classification_.layers.size() ? classification_.layers[i] : 0},
+                {"chosen_by_user", c.chosen_by_user},
+                {"candidate_pairs", c.candidates}};
+      volumes.push_back(std::move(j));
+      for (int f : v.faces) roles[f].push_back({{"volume", c.volume}, {"role", role(c, f)}});
+    }
+    Json faces = Json::array();
+    for (const CadFaceTriangulation& t : preview_.faces) {
+      Json points = Json::array(), triangles = Json::array();
+      for (const Vec3& p : t.points)
+        points.push_back(p.x()), points.push_back(p.y()), points.push_back(p.z());
+      for (const auto& tri : t.triangles)
+        for (Index k : tri) triangles.push_back(k);
+      const auto it = topo.faces.find(t.face);
+      faces.push_back({{"face", t.face},
+                       {"name", it != topo.faces.end() ? it->second.name : ""},
+                       {"type", it != topo.faces.end() ? it->second.type : ""},
+                       {"points", std::move(points)},
+                       {"triangles", std::move(triangles)},
+                       {"roles", roles.count(t.face) ? roles.at(t.face) : Json::array()}});
+    }
+    const Vec3 &lo = preview_.bbox_min, &hi = preview_.bbox_max;
+    return {{"name", name_},
+            {"file", spec_.file},
+            {"model_size", number(topo.model_size)},
+            {"size", number(classification_.size)},
+            {"bbox", {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}}},
+            {"volumes", std::move(volumes)},
+            {"sweepable_volumes", sweepable_volumes()},
+            {"faces", std::move(faces)},
+            {"meshed", mesh_ != nullptr},
+            {"classification", Json::parse(cad_classification_json(classification_))}};
+  }
+
+  /// Sweeps the model (sweep_cad) the first time; later calls return the same mesh.
+  /// \throw as sweep_cad() (InvalidInputError naming a volume that cannot be swept, ...)
+  const CadMeshView& mesh() {
+    if (!mesh_) mesh_ = std::make_shared<CadMeshView>(spec_, name_);
+    return *mesh_;
+  }
+  std::shared_ptr<const CadMeshView> mesh_view() const { return mesh_; }
+
+private:
+  std::string name_;
+  CadSweepSpec spec_;
+  CadClassification classification_;
+  CadPreview preview_;
+  std::shared_ptr<CadMeshView> mesh_;
+};
+#endif  // RIGIDSWEEP_HAVE_GMSH
 
 }  // namespace rigidsweep::serve

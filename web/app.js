@@ -4,7 +4,7 @@ const $ = (id) => document.getElementById(id);
 
 // State the browser test reads (tests/serve/e2e.mjs).
 const rs = (window.rigidsweep = {
-  info: null, mesh: null, state: null, lastTargets: null, lastError: null, updates: 0, sweep: null,
+  info: null, mesh: null, state: null, lastTargets: null, lastError: null, updates: 0, sweep: null, cad: null,
   idle: () => chain,
 });
 
@@ -34,9 +34,9 @@ function clearError() { $('error').classList.remove('shown'); }
 function status(text) { $('status').textContent = text; }
 
 function showView(which) {
-  for (const v of ['deform', 'sweep', 'empty']) $(`${v}-view`).classList.toggle('hidden', v !== which);
-  $('deform-panel').classList.toggle('hidden', which !== 'deform');
-  $('sweep-panel').classList.toggle('hidden', which !== 'sweep');
+  for (const v of ['deform', 'sweep', 'cad', 'empty']) $(`${v}-view`).classList.toggle('hidden', v !== which);
+  for (const v of ['deform', 'sweep', 'cad']) $(`${v}-panel`).classList.toggle('hidden', which !== v);
+  $('back-to-cad').classList.toggle('hidden', !rs.cad);
   if (which === 'deform') resizeCanvas();
 }
 
@@ -315,13 +315,46 @@ async function showSweep(data) {
   rs.sweep = await showSweepView(data, rs.info.three);
 }
 
+// A CAD model: its faces coloured by role, then "Mesh" sweeps it into the sweep view.
+async function showCad(data) {
+  rs.cad = data;
+  showView('cad');
+  const { showCadView } = await import('/cad.js');
+  rs.cadView = await showCadView(data, rs.info.three);
+}
+
+async function meshCad() {
+  $('cad-mesh-button').disabled = true;
+  $('cad-mesh-status').textContent = 'meshing …';
+  status('meshing the CAD model …');
+  try {
+    const j = await api('/api/cad/mesh', {});
+    clearError();
+    status(`meshed ${rs.cad.name}`);
+    rs.cad.meshed = true;
+    await showSweep(j.sweep);
+  } catch (e) {
+    status('');
+    showError(e.message);
+  } finally {
+    $('cad-mesh-button').disabled = !rs.cad || rs.cad.sweepable_volumes === 0;
+    $('cad-mesh-status').textContent = '';
+  }
+}
+rs.meshCad = meshCad;
+$('cad-mesh-button').addEventListener('click', meshCad);
+$('back-to-cad').addEventListener('click', async () => {
+  try { await showCad(await api('/api/cad')); } catch (e) { showError(e.message); }
+});
+
 async function open(path) {
   status(`opening ${path} …`);
   try {
     const j = await api('/api/open', { path });
     clearError();
     if (j.kind === 'mesh') initDeform(j.mesh);
-    else if (j.kind === 'sweep') await showSweep(j.sweep);
+    else if (j.kind === 'cad') await showCad(j.cad);
+    else if (j.kind === 'sweep') { rs.cad = null; await showSweep(j.sweep); }
     else if (j.kind === 'handles') { showView('deform'); handles = []; applyState(j.state); }
     status(`opened ${path}`);
   } catch (e) {
@@ -343,7 +376,11 @@ async function start() {
       $('method').appendChild(o);
     }
     if (rs.info.mode === 'deform') initDeform(await api('/api/mesh'));
-    else if (rs.info.mode === 'sweep') await showSweep(await api('/api/sweep'));
+    else if (rs.info.mode === 'cad') await showCad(await api('/api/cad'));
+    else if (rs.info.mode === 'sweep') {
+      if (rs.info.has_cad) rs.cad = await api('/api/cad');
+      await showSweep(await api('/api/sweep'));
+    }
     rs.ready = true;
   } catch (e) {
     showError(e.message);

@@ -29,6 +29,7 @@ function fillPanel(data, select) {
     `min SJ ${fmt(data.min_scaled_jacobian)}, inverted ${data.n_inverted}`;
   const tbody = $('worst-list');
   tbody.innerHTML = '';
+  $('worst-detail').textContent = '';  // a selection of the mesh shown before
   for (const w of data.worst) {
     const tr = document.createElement('tr');
     tr.dataset.id = w.id;
@@ -46,6 +47,7 @@ function fillPanel(data, select) {
     stages.appendChild(tr);
   };
   if (r.projection) row('projection', r.projection);
+  for (const v of r.volumes || []) if (v.projection) row(`projection, volume ${v.volume} ${v.name}`, v.projection);
   for (const l of (r.layers && r.layers.interior) || []) row(`layer ${l.layer}`, l);
   $('sweep-report').textContent = JSON.stringify(r, null, 2);
 }

@@ -93,6 +93,114 @@ def listening_addresses(port):
     return found
 
 
+def on_rod_in_tube(p, tol):
+    """rod_in_tube.step: a rod (r 0.4) in a tube (r 0.8), z from 0 to 2."""
+    r = (p[0] ** 2 + p[1] ** 2) ** 0.5
+    return min(abs(p[2]), abs(p[2] - 2.0), abs(r - 0.4), abs(r - 0.8)) <= tol
+
+
+def cad_tests(a, srv, work, have_gmsh):
+    """CAD files: classification and face preview as the CLI's --dry-run, then the hex mesh as the CLI's."""
+    rod = os.path.join(a.examples, "cad", "rod_in_tube.step")
+    boss = os.path.join(a.examples, "cad", "box_boss.step")
+    if not have_gmsh:
+        expect_error(srv, "a STEP file without the Gmsh module", "POST", "/api/open", body={"path": rod},
+                     contains="Gmsh")
+        expect_error(srv, "no CAD model open", "POST", "/api/cad/mesh", body={}, status=409)
+        return
+    expect_error(srv, "mesh with no CAD model open", "POST", "/api/cad/mesh", body={}, status=409, contains="CAD")
+    dry_report = os.path.join(work, "rod_dry.json")
+    r = subprocess.run([a.cli, "sweep", rod, "--dry-run", "--report", dry_report], capture_output=True, text=True,
+                       timeout=120)
+    check(r.returncode == 0, f"rigidsweep sweep --dry-run rod_in_tube: {r.returncode} {r.stderr}")
+    dry = json.load(open(dry_report))
+    cli_report = os.path.join(work, "rod_report.json")
+    r = subprocess.run([a.cli, "sweep", rod, "-o", os.path.join(work, "rod.msh"), "--report", cli_report, "-q"],
+                       capture_output=True, text=True, timeout=300)
+    check(r.returncode == 0, f"rigidsweep sweep rod_in_tube: {r.returncode} {r.stderr}")
+    cli = json.load(open(cli_report))
+
+    code, j = srv.request("POST", "/api/open", body={"path": rod})
+    check(code == 200 and j.get("kind") == "cad", f"open rod_in_tube.step: {code} {j.get('error')}")
+    if code != 200:
+        return
+    c = j["cad"]
+    check(c["classification"] == dry, "the classification is the CLI's --dry-run report")
+    vols = c["volumes"]
+    check(len(vols) == 2 and all(v["sweepable"] for v in vols), f"2 sweepable volumes: {vols}")
+    for v, d in zip(vols, dry["volumes"]):
+        check((v["volume"], v["source"], v["target"], v["linking"], v["layers"]) ==
+              (d["volume"], d["source"], d["target"], d["linking"], d["layers"]),
+              f"volume {v['volume']}: source/target/linking/layers as --dry-run: {v} vs {d}")
+    lo, hi = c["bbox"]["min"], c["bbox"]["max"]
+    tol = 1e-6 * c["model_size"]
+    check(all(abs(x - y) < 1e-5 for x, y in zip(lo + hi, [-0.8, -0.8, 0, 0.8, 0.8, 2])), f"bounding box {lo} {hi}")
+    faces = {f["face"]: f for f in c["faces"]}
+    check(sorted(faces) == sorted(f["face"] for f in dry["faces"]), "a triangulation for every face")
+    for tag, f in faces.items():
+        pts, tris = f["points"], f["triangles"]
+        n = len(pts) // 3
+        check(len(tris) >= 3 and len(tris) % 3 == 0 and all(0 <= k < n for k in tris),
+              f"face {tag}: {len(tris) // 3} triangles into {n} points")
+        used = sorted(set(tris))
+        bad = [k for k in used if not on_rod_in_tube(pts[3 * k:3 * k + 3], tol)
+               or not all(lo[i] - tol <= pts[3 * k + i] <= hi[i] + tol for i in range(3))]
+        check(not bad, f"face {tag}: every triangle point on the model and in its box ({len(bad)} not)")
+        roles = {r["volume"]: r["role"] for r in f["roles"]}
+        for v in vols:
+            want = ("source" if tag == v["source"] else "target" if tag == v["target"]
+                    else "linking" if tag in v["linking"] else None)
+            check(roles.get(v["volume"]) == want, f"face {tag} in volume {v['volume']}: {roles} (want {want})")
+    code, info = srv.request("GET", "/api/info")
+    check(code == 200 and info["mode"] == "cad" and info["has_cad"] and not info["has_sweep"], f"info: {info}")
+    expect_error(srv, "the sweep view before Mesh", "GET", "/api/sweep", status=409, contains="Mesh")
+    expect_error(srv, "mesh with an unknown key", "POST", "/api/cad/mesh", body={"size": 1}, contains="size")
+
+    code, j = srv.request("POST", "/api/cad/mesh", body={})
+    check(code == 200 and j.get("kind") == "sweep", f"mesh rod_in_tube: {code} {j.get('error')}")
+    if code == 200:
+        s = j["sweep"]
+        n_hex = len(s["hexes"]) // 8
+        check(n_hex == cli["hexes"]["hexes"] and len(s["scaled_jacobian"]) == n_hex,
+              f"hexes as the CLI's: {n_hex} vs {cli['hexes']['hexes']}")
+        check([(v["volume"], v["hexes"]) for v in s["report"]["volumes"]] ==
+              [(v["volume"], v["hexes"]) for v in cli["volumes"]], "hexes per volume as the CLI's")
+        check(s["n_inverted"] == 0 and s["worst"][0]["id"] == cli["quality"]["worst"][0]["id"],
+              f"worst hex as the CLI's: {s['worst'][0]} vs {cli['quality']['worst'][0]}")
+        check(len(s["outlines"]["source"]) == 3 and len(s["outlines"]["target"]) == 3, "source and target outlines")
+        code, again = srv.request("GET", "/api/sweep")
+        check(code == 200 and len(again["hexes"]) == len(s["hexes"]), "GET /api/sweep after Mesh")
+    code, info = srv.request("GET", "/api/info")
+    check(code == 200 and info["mode"] == "sweep" and info["has_cad"], f"info after Mesh: {info}")
+
+    # A spec with "geometry" opens the same way, with its own choices.
+    spec = os.path.join(work, "rod_spec.json")
+    with open(spec, "w") as f:
+        json.dump({"geometry": {"file": os.path.abspath(rod)}, "layers": 7}, f)
+    code, j = srv.request("POST", "/api/open", body={"path": spec})
+    check(code == 200 and j.get("kind") == "cad" and [v["layers"] for v in j["cad"]["volumes"]] == [7, 7],
+          f"open a geometry spec: {code} {j.get('error')}")
+
+    # A volume that cannot be swept: shown, with the reason naming the face; Mesh refuses it.
+    code, j = srv.request("POST", "/api/open", body={"path": boss})
+    check(code == 200 and j.get("kind") == "cad", f"open box_boss.step: {code} {j.get('error')}")
+    if code == 200:
+        v = j["cad"]["volumes"][0]
+        check(not v["sweepable"] and "face " in v["reason"], f"box_boss: not sweepable, the reason names a face: {v}")
+        check(all(f["roles"][0]["role"] == "unsweepable" and f["triangles"] for f in j["cad"]["faces"]),
+              "box_boss: every face shown as not sweepable")
+    expect_error(srv, "mesh box_boss", "POST", "/api/cad/mesh", body={}, contains="cannot be swept")
+    code, j = srv.request("GET", "/api/cad")
+    check(code == 200 and not j["volumes"][0]["sweepable"], "box_boss is still open after the refused Mesh")
+    bad_step = os.path.join(work, "corrupt.step")
+    with open(bad_step, "w") as f:
+        f.write("ISO-10303-21;\nthis is not STEP\n")
+    code, j = srv.request("POST", "/api/open", body={"path": bad_step})
+    check(code in (400, 422) and "corrupt.step" in j.get("error", ""), f"a corrupt STEP file: {code} {j}")
+    code, j = srv.request("GET", "/api/cad")
+    check(code == 200 and j["name"].endswith("box_boss.step"), "a failed open leaves the CAD model as it was")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cli", required=True)
@@ -231,9 +339,24 @@ def main():
             check(min(x for x in s["scaled_jacobian"]) == s["worst"][0]["scaled_jacobian"], "worst is the minimum")
         code, info = srv.request("GET", "/api/info")
         check(code == 200 and info["mode"] == "sweep", "mode after the sweep")
+
+        cad_tests(a, srv, work, info.get("gmsh", False))
     finally:
         rc = srv.stop()
     check(rc == 0, f"SIGTERM stops the server with exit 0 (got {rc})")
+
+    if info.get("gmsh", False):
+        # A STEP file as INPUT: the server starts with it open, in the CAD view.
+        rod = os.path.join(a.examples, "cad", "rod_in_tube.step")
+        srv = Server(a.cli, [rod])
+        try:
+            code, info = srv.request("GET", "/api/info")
+            check(code == 200 and info["mode"] == "cad" and info["has_cad"], f"serve rod_in_tube.step: {info}")
+            code, j = srv.request("GET", "/api/cad")
+            check(code == 200 and len(j.get("volumes", [])) == 2, f"GET /api/cad: {code}")
+        finally:
+            rc = srv.stop()
+        check(rc == 0, f"SIGTERM stops the CAD server with exit 0 (got {rc})")
     print(f"serve api: {passed} passed, {len(failures)} failed")
     return 0 if not failures else 1
 

@@ -1,6 +1,8 @@
 // Browser end-to-end test of `rigidsweep serve` with Debian's chromium driven by playwright-core
 // (headless, no network): deform a bundled mesh with two handles, then open a bundled sweep and
-// compare its listed worst element with `rigidsweep quality`. Screenshots go to --artifacts.
+// compare its listed worst element with `rigidsweep quality`; with the Gmsh module, open a STEP
+// file (faces coloured by role, the volume list as --dry-run's), a volume that cannot be swept, and
+// mesh the STEP as the CLI does. Screenshots go to --artifacts.
 //   node e2e.mjs --cli PATH --source DIR --artifacts DIR
 // Exit 0 pass, 77 skip (no playwright-core, chromium or 3-D view in this build), 1 fail.
 import { spawn, spawnSync } from 'node:child_process';
@@ -172,6 +174,86 @@ try {
   check(await page.locator('#worst-list tr.selected').count() === 1, 'one row is marked');
   await page.waitForTimeout(200);
   await page.screenshot({ path: path.join(artifacts, 'sweep.png') });
+
+  // A CAD model: faces coloured by role before meshing, a refused volume with its reason, then Mesh.
+  if (info.gmsh) {
+    const pixels = () => page.evaluate(() => {
+      const c = document.querySelector('#cad-canvas-holder canvas');
+      const t = document.createElement('canvas');
+      t.width = c.width; t.height = c.height;
+      const g = t.getContext('2d');
+      g.drawImage(c, 0, 0);
+      const d = g.getImageData(0, 0, t.width, t.height).data;
+      const n = { blue: 0, magenta: 0, green: 0, orange: 0 };
+      for (let i = 0; i < d.length; i += 4) {
+        // By hue (the lights wash the colours out): source 215°, target 340°, linking 90°, warning 35°.
+        const [r, gg, b] = [d[i] / 255, d[i + 1] / 255, d[i + 2] / 255];
+        const hi = Math.max(r, gg, b), lo = Math.min(r, gg, b);
+        if (hi - lo < 0.12) continue;
+        let h = hi === r ? ((gg - b) / (hi - lo)) % 6 : hi === gg ? (b - r) / (hi - lo) + 2 : (r - gg) / (hi - lo) + 4;
+        h = (h * 60 + 360) % 360;
+        if (h >= 195 && h < 250) n.blue += 1;
+        else if (h >= 310 || h < 5) n.magenta += 1;
+        else if (h >= 65 && h < 130) n.green += 1;
+        else if (h >= 20 && h < 50) n.orange += 1;
+      }
+      return n;
+    });
+    const openCad = async (file) => {
+      await page.evaluate(() => { window.rigidsweep.cadView = null; });
+      await page.fill('#open-path', file);
+      await page.click('#open-button');
+      await page.waitForFunction(() => window.rigidsweep.cadView && (window.rigidsweep.cadView.rendered > 0 || !window.rigidsweep.cadView.webgl), null, { timeout: 60000 });
+      return page.evaluate(() => ({ webgl: window.rigidsweep.cadView.webgl, roles: window.rigidsweep.cadView.roles, cad: window.rigidsweep.cad }));
+    };
+    const rod = path.join(examples, 'cad', 'rod_in_tube.step');
+    const dryReport = path.join(work, 'rod_dry.json');
+    const dry = spawnSync(cli, ['sweep', rod, '--dry-run', '--report', dryReport], { encoding: 'utf8' });
+    check(dry.status === 0, `rigidsweep sweep --dry-run: ${dry.stderr}`);
+    const cls = JSON.parse(fs.readFileSync(dryReport, 'utf8'));
+    let v = await openCad(rod);
+    check(v.webgl, 'the CAD faces were drawn');
+    const cells = await page.locator('#cad-volumes tr').evaluateAll((trs) => trs.map((tr) => [...tr.children].map((td) => td.textContent)));
+    const want = cls.volumes.map((x) => [`${x.volume} ${x.name}`, String(x.source), String(x.target), x.linking.join(' '), String(x.layers)]);
+    check(JSON.stringify(cells) === JSON.stringify(want), `the volume list is --dry-run's: ${JSON.stringify(cells)} vs ${JSON.stringify(want)}`);
+    for (const x of cls.volumes) {
+      check(v.roles[x.source] === 'source' || v.roles[x.source] === 'target', `face ${x.source} drawn as a cap`);
+      for (const l of x.linking) check(v.roles[l] === 'linking', `face ${l} drawn as linking`);
+    }
+    let px = await pixels();
+    check(px.magenta > 500 && px.green > 500, `target (magenta) and linking (green) faces on the screen: ${JSON.stringify(px)}`);
+    await page.selectOption('#cad-show', String(cls.volumes[0].volume));  // the rod alone
+    px = await pixels();
+    check(px.green > 200 && px.magenta > 200, `the rod alone: ${JSON.stringify(px)}`);
+    await page.click('#cad-see-through');  // opaque sides
+    px = await pixels();
+    check(px.green > 200 && px.blue + px.magenta > 200, `the rod alone, opaque (one cap shows): ${JSON.stringify(px)}`);
+    await page.click('#cad-see-through');
+    await page.screenshot({ path: path.join(artifacts, 'cad.png') });
+    await page.selectOption('#cad-show', '');
+
+    v = await openCad(path.join(examples, 'cad', 'box_boss.step'));
+    const reasonText = await page.locator('#cad-volumes td.reason').textContent();
+    check(/not sweepable: .*face \d+/.test(reasonText), `box_boss: the reason is listed: ${reasonText}`);
+    check(await page.locator('#cad-mesh-button').isDisabled(), 'box_boss: Mesh is disabled');
+    px = await pixels();
+    check(px.orange > 1000, `box_boss drawn in the warning colour: ${JSON.stringify(px)}`);
+    await page.screenshot({ path: path.join(artifacts, 'cad_box_boss.png') });
+
+    await openCad(rod);
+    await page.evaluate(() => { window.rigidsweep.sweep = null; });
+    await page.click('#cad-mesh-button');
+    await page.waitForFunction(() => window.rigidsweep.sweep && (window.rigidsweep.sweep.rendered > 0 || !window.rigidsweep.sweep.webgl), null, { timeout: 120000 });
+    const nHex = await page.evaluate(() => window.rigidsweep.sweep.data.hexes.length / 8);
+    const rodReport = path.join(work, 'rod_report.json');
+    const rs2 = spawnSync(cli, ['sweep', rod, '-o', path.join(work, 'rod.msh'), '--report', rodReport, '-q'], { encoding: 'utf8' });
+    check(rs2.status === 0, `rigidsweep sweep rod_in_tube: ${rs2.stderr}`);
+    const cliHex = JSON.parse(fs.readFileSync(rodReport, 'utf8')).hexes.hexes;
+    check(nHex === cliHex, `Mesh shows the CLI's hexes (${nHex} vs ${cliHex})`);
+    check(await page.locator('#back-to-cad').isVisible(), 'the sweep view offers the way back to the faces');
+    await page.waitForTimeout(200);
+    await page.screenshot({ path: path.join(artifacts, 'cad_mesh.png') });
+  }
 
   check(foreign.length === 0, `no request left the server (${foreign})`);
   check(consoleErrors.length === 0, `no script errors in the page: ${consoleErrors.join(' | ')}`);

@@ -3,6 +3,7 @@
 // each volume swept from a source face to a target face found automatically. Needs the optional
 // Gmsh module (`rigidsweep_gmsh`, GPL; present when RIGIDSWEEP_HAVE_GMSH is defined): Gmsh's
 // OpenCASCADE kernel reads the file and answers the geometric queries, and meshes the source faces.
+#include <array>
 #include <filesystem>
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/sweep/cad.hpp>
@@ -57,6 +58,25 @@ struct CadSweepResult {
   CadSweepTimes times;
   std::vector<std::string> notes;
 };
+
+/// A coarse triangulation of one CAD face, to show the model before it is meshed (serve).
+struct CadFaceTriangulation {
+  int face = 0;                                 ///< the face's tag (as in CadTopology::faces)
+  std::vector<Vec3> points;                     ///< on the face (Gmsh's 2-D mesh nodes)
+  std::vector<std::array<Index, 3>> triangles;  ///< into points
+};
+
+/// Every face of a model, triangulated for display.
+struct CadPreview {
+  std::vector<CadFaceTriangulation> faces;                ///< one per face of the model, in tag order
+  Vec3 bbox_min = Vec3::Zero(), bbox_max = Vec3::Zero();  ///< the model's bounding box (Gmsh's)
+  double size = 0.0;                                      ///< the element size asked of Gmsh
+};
+
+/// Imports spec.file exactly as classify_cad() does (same tags) and triangulates every face
+/// coarsely (Gmsh's 2-D mesher, triangles, size about the model size / 40); sweep_cad() does not
+/// use it. \throw as classify_cad() for the file; NoValidResultError when Gmsh cannot mesh the faces
+CadPreview preview_cad(const CadSweepSpec& spec);
 
 /// Reads the file and classifies its volumes.
 /// \throw IoError for a file that does not exist or cannot be read; InvalidInputError for an
