@@ -46,14 +46,11 @@ bool given_size(const CLI::App& sub) {
   return sub.count("--size") > 0;
 }
 
-/// The spec's text, to tell a CAD spec from a path spec (IoError as the readers give it).
+/// The spec's text, to tell a CAD spec from a path spec; "" if it cannot be read (the spec reader
+/// then says why, in its own words).
 std::string read_spec_text(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
-  if (!in) {
-    std::error_code ec;
-    if (!fs::exists(p, ec)) throw IoError(fmt::format("cannot open '{}': no such file", p.string()));
-    throw IoError(fmt::format("cannot read '{}'", p.string()));
-  }
+  if (!in) return {};
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -313,7 +310,8 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
 
   // ---- a CAD file, or a spec naming one: the CAD sweep ------------------------------------------
   const bool cad_file = is_cad_file(spec_path);
-  if (cad_file || spec_names_geometry(read_spec_text(spec_path), a.spec)) {
+  const std::string spec_text = cad_file ? std::string() : read_spec_text(spec_path);
+  if (cad_file || (!spec_text.empty() && spec_names_geometry(spec_text, a.spec))) {
     run_cad_sweep(sub, a, spec_path, !cad_file);
     return;
   }

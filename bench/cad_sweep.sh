@@ -6,7 +6,7 @@
 #
 # Makes an assembly of a block with N pins (N + 1 volumes, examples/cad/make_cad_examples.py) for
 # each N in PINS (default 100), sweeps it with the defaults, then sweeps examples/cad/cylinder.step
-# at a size that gives about one million hexes. Prints one markdown row per run.
+# and loft_circle_square.step at sizes that give about one million hexes. Prints one markdown row per run.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build}
@@ -43,3 +43,4 @@ for n in "${pins[@]}"; do
   row "pins_block_$n (defaults)" "$work/pins_block_$n.step"
 done
 row "cylinder r 0.5 h 2, --size 0.0118" "$here/examples/cad/cylinder.step" --size 0.0118
+row "loft circle -> square, --size 0.0105" "$here/examples/cad/loft_circle_square.step" --size 0.0105
