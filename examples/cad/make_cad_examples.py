@@ -146,6 +146,15 @@ def rod_in_tube():
     return {t: ("rod" if gmsh.model.getBoundingBox(3, t)[3] < 0.6 else "tube") for t in volumes()}
 
 
+def l_shape():
+    """An L-shaped part cut into two sweepable blocks: a foot 2 x 1 x 1 and a leg 1 x 1 x 1 on it."""
+    foot = occ.addBox(0, 0, 0, 2, 1, 1)
+    leg = occ.addBox(0, 0, 1, 1, 1, 1)
+    occ.fragment([(3, foot)], [(3, leg)])
+    occ.synchronize()
+    return {t: ("leg" if gmsh.model.getBoundingBox(3, t)[2] > 0.5 else "foot") for t in volumes()}
+
+
 def stacked():
     cyl = occ.addCylinder(0, 0, 0, 0, 0, 1, 0.5)
     occ.rotate([(3, cyl)], 0, 0, 0, 0, 0, 1, math.pi / 4)  # its seam at 45 degrees, on an arc end
@@ -284,6 +293,7 @@ EXAMPLES = [
     ("cylinder", cylinder), ("loft_circle_square", loft_circle_square), ("revolve", revolve),
     ("bent_pipe", bent_pipe), ("domed_cylinder", domed_cylinder), ("plate_hole_loft", plate_hole_loft),
     ("rod_in_tube", rod_in_tube), ("stacked", stacked), ("box_boss", box_boss), ("twisted_loft", twisted_loft),
+    ("l_shape", l_shape),
 ]
 
 

@@ -269,9 +269,17 @@ std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,
           }
       const double cap = std::sqrt(0.5 * (face_of(topo, cand.a).area + face_of(topo, cand.b).area));
       if (n_side > 0 && cap > 0.0) score += 2.0 * std::min(5.0, side / n_side / cap);
+      // A shared linking face must run the same way in both volumes: its bottom curves in the
+      // neighbour are its bottom or top curves here.
       for (const LinkingFace& l : cand.linking)
         for (std::size_t w : holders[l.face])
-          if (w != i && done[w]) score += is_cap(w, l.face) ? -10.0 : 10.0;
+          if (w != i && done[w]) {
+            const bool agrees = !is_cap(w, l.face) && (bottom_curves(topo, l.face, cand.a) ==
+                                                           bottom_curves(topo, l.face, out[w].source) ||
+                                                       bottom_curves(topo, l.face, cand.b) ==
+                                                           bottom_curves(topo, l.face, out[w].source));
+            score += agrees ? 10.0 : -10.0;
+          }
       if (score > best_score) {
         best_score = score;
         best = &cand;
