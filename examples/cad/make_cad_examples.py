@@ -109,6 +109,15 @@ def bent_pipe(n=5):
     return {v[0][1]: "pipe"}
 
 
+def pipe_line_arc_line():
+    """A disc r 0.3 swept along a line (z 0..1), a quarter arc of radius 1 and a line (x 1..2.5 at z 2):
+    occ.addPipe makes three side faces stacked along the path (three bands of linking faces)."""
+    p = [occ.addPoint(*q) for q in [(0, 0, 0), (0, 0, 1), (1, 0, 1), (1, 0, 2), (2.5, 0, 2)]]
+    wire = occ.addWire([occ.addLine(p[0], p[1]), occ.addCircleArc(p[1], p[2], p[3]), occ.addLine(p[3], p[4])])
+    out = occ.addPipe([(2, occ.addDisk(0, 0, 0, 0.3, 0.3))], wire)
+    return {out[0][1]: "elbow"}
+
+
 def domed_cylinder():
     """Cylinder r 0.5, z in [0, 1.5], and the cap of a sphere r 0.8 meeting it along the top circle.
 
@@ -293,7 +302,7 @@ EXAMPLES = [
     ("cylinder", cylinder), ("loft_circle_square", loft_circle_square), ("revolve", revolve),
     ("bent_pipe", bent_pipe), ("domed_cylinder", domed_cylinder), ("plate_hole_loft", plate_hole_loft),
     ("rod_in_tube", rod_in_tube), ("stacked", stacked), ("box_boss", box_boss), ("twisted_loft", twisted_loft),
-    ("l_shape", l_shape),
+    ("l_shape", l_shape), ("pipe_line_arc_line", pipe_line_arc_line),
 ]
 
 

@@ -4,71 +4,18 @@
 
 #include <fmt/format.h>
 #include <gmsh.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <rigidsweep/error.hpp>
 #include <set>
+
+#include "gmsh_session.hpp"
 
 namespace rigidsweep::gmsh_detail {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-/// OpenCASCADE's STEP and IGES readers print to stdout; the library never prints. Catches what
-/// they print while alive (into a temporary file) so that an error can quote it.
-class CapturedStdout {
-public:
-  CapturedStdout() {
-    std::fflush(stdout);
-    file_ = std::tmpfile();
-    saved_ = dup(1);
-    if (file_ && saved_ >= 0) dup2(fileno(file_), 1);
-  }
-  ~CapturedStdout() { restore(); }
-  CapturedStdout(const CapturedStdout&) = delete;
-  CapturedStdout& operator=(const CapturedStdout&) = delete;
-
-  /// The first line that reports an error, without colour codes; "" if none.
-  std::string error_line() {
-    restore();
-    if (!file_) return {};
-    std::rewind(file_);
-    char buf[1024];
-    while (std::fgets(buf, sizeof buf, file_)) {
-      std::string line(buf);
-      if (line.find("ERR") == std::string::npos && line.find("rror") == std::string::npos) continue;
-      std::string clean;
-      for (std::size_t i = 0; i < line.size(); ++i) {
-        if (line[i] == '\x1b') {  // an ANSI colour sequence: ESC [ ... m
-          while (i < line.size() && line[i] != 'm') ++i;
-          continue;
-        }
-        if (line[i] != '*' && line[i] != '\n') clean += line[i];
-      }
-      const auto b = clean.find_first_not_of(' '), e = clean.find_last_not_of(' ');
-      return b == std::string::npos ? std::string() : clean.substr(b, e - b + 1);
-    }
-    return {};
-  }
-
-private:
-  void restore() {
-    if (saved_ < 0) return;
-    std::fflush(stdout);
-    dup2(saved_, 1);
-    close(saved_);
-    saved_ = -1;
-  }
-  std::FILE* file_ = nullptr;
-  int saved_ = -1;
-};
-
-}  // namespace
 
 std::string lower_extension(const fs::path& p) {
   std::string e = p.extension().string();

@@ -113,6 +113,42 @@ Fit fit_rotation(const std::vector<Vec2>& x, const std::vector<Vec2>& y) {
   return f;
 }
 
+/// Mean length of the side runs of each band of linking faces.
+std::vector<double> band_lengths(const CadTopology& topo, const CadVolumeClass& c) {
+  std::vector<double> total, count;
+  for (const LinkingFace& l : c.linking) {
+    if (static_cast<std::size_t>(l.band) >= total.size()) {
+      total.resize(sz(l.band + 1), 0.0);
+      count.resize(sz(l.band + 1), 0.0);
+    }
+    for (const CadLoop* run : {&l.right, &l.left}) {
+      for (const CadLoopCurve& k : *run) total[sz(l.band)] += topo.curves.at(k.curve).length;
+      count[sz(l.band)] += 1.0;
+    }
+  }
+  for (std::size_t b = 0; b < total.size(); ++b) total[b] /= std::max(1.0, count[b]);
+  return total;
+}
+
+/// L layers split over the bands by their length, at least one each.
+std::vector<Index> split_layers(const CadTopology& topo, const CadVolumeClass& c, Index L) {
+  const std::vector<double> len = band_lengths(topo, c);
+  if (len.size() <= 1) return {L};
+  double sum = 0.0;
+  for (double x : len) sum += x;
+  std::vector<Index> out;
+  Index used = 0;
+  for (std::size_t b = 0; b < len.size(); ++b) {
+    const Index left = static_cast<Index>(len.size() - b - 1);
+    Index n = b + 1 == len.size() ? L - used
+                                  : std::clamp<Index>(static_cast<Index>(std::lround(L * len[b] / sum)), 1,
+                                                      std::max<Index>(1, L - used - left));
+    out.push_back(std::max<Index>(1, n));
+    used += out.back();
+  }
+  return out;
+}
+
 class CadSweeper {
 public:
   CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadSweepResult& result, GmshClock& clock)
@@ -268,7 +304,7 @@ private:
   }
 
   void mesh_sources(const std::vector<int>& faces, double size);
-  void side_runs(const CadVolumeClass& c, Index L);
+  void side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers);
   void linking_grid(const LinkingFace& l, Index L, const std::string& vol);
   void sweep_volume(std::size_t vi);
 };
@@ -289,10 +325,15 @@ void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
   // The subdivision halves every element: ask Gmsh for twice the size.
   gmsh::option::setNumber("Mesh.MeshSizeMax", 2.0 * size);
   gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 12);
-  try {
-    clock_.time([&] { gmsh::model::mesh::generate(2); });
-  } catch (const std::string& e) {
-    throw NoValidResultError(fmt::format("{}: meshing the source faces (Gmsh) failed: {}", topo_.file, e));
+  {
+    gmsh_detail::CapturedStdout quiet;  // Blossom prints warnings
+    try {
+      clock_.time([&] { gmsh::model::mesh::generate(2); });
+    } catch (const std::string& e) {
+      const std::string said = quiet.error_line();
+      throw NoValidResultError(fmt::format("{}: meshing the source faces (Gmsh) failed: {}{}", topo_.file, e,
+                                           said.empty() ? "" : " (" + said + ")"));
+    }
   }
   for (int f : faces) {
     std::vector<std::size_t> tags;
@@ -359,9 +400,10 @@ void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
   }
 }
 
-void CadSweeper::side_runs(const CadVolumeClass& c, Index L) {
+void CadSweeper::side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers) {
   for (const LinkingFace& l : c.linking)
     for (const CadLoop* run : {&l.right, &l.left}) {
+      const Index L = band_layers[sz(l.band)];
       // Split L segments over the run's curves by length, at least one each.
       double total = 0.0;
       for (const CadLoopCurve& k : *run) total += arc(k.curve).length;
@@ -515,43 +557,68 @@ void CadSweeper::linking_grid(const LinkingFace& l, Index L, const std::string& 
 
 void CadSweeper::sweep_volume(std::size_t vi) {
   const CadVolumeClass& c = cls_.volumes[vi];
-  const Index L = cls_.layers[vi];
+  const std::vector<Index> band_layers = split_layers(topo_, c, cls_.layers[vi]);
+  std::vector<Index> band_start{0};
+  for (Index b : band_layers) band_start.push_back(band_start.back() + b);
+  const Index L = band_start.back();
   CadVolumeReport rep;
   rep.classification = c;
   rep.layers = L;
+  if (band_layers.size() > 1) {
+    std::string split;
+    for (Index b : band_layers) split += fmt::format("{}{}", split.empty() ? "" : " + ", b);
+    rep.notes.push_back(
+        fmt::format("{} bands of side faces along the sweep: {} layers", band_layers.size(), split));
+  }
   util::Stopwatch w;
-  side_runs(c, L);
-  for (const LinkingFace& l : c.linking) linking_grid(l, L, c.name);
+  std::vector<const LinkingFace*> by_band;
+  for (const LinkingFace& l : c.linking) by_band.push_back(&l);
+  std::stable_sort(by_band.begin(), by_band.end(),
+                   [](const LinkingFace* a, const LinkingFace* b) { return a->band < b->band; });
+  side_runs(c, band_layers);
+  for (const LinkingFace* l : by_band) linking_grid(*l, band_layers[sz(l->band)], c.name);
   const CapMesh& src = caps_.at(c.source);
   rep.source_mesh = src.from;
   const Index nl = static_cast<Index>(src.nodes.size());
   std::unordered_map<Index, Index> local_of;
   for (Index k = 0; k < nl; ++k) local_of[src.nodes[sz(k)]] = k;
-  // Rings: for each source boundary node, its column in a linking face grid.
-  std::vector<std::pair<int, Index>> column(sz(nl), {0, -1});
-  std::map<std::pair<Index, Index>, int> edge_face;  // source boundary edge -> linking face
+  // Per band, each bottom node's column in a linking face grid; per band, bottom edge -> face.
+  const std::size_t n_bands = band_layers.size();
+  std::vector<std::unordered_map<Index, std::pair<int, Index>>> column(n_bands);
+  std::vector<std::map<std::pair<Index, Index>, int>> edge_face(n_bands);
   for (const LinkingFace& l : c.linking) {
     const Grid& g = grids_.at(l.face);
     for (Index i = 0; i <= g.m; ++i) {
-      auto it = local_of.find(g.ids[sz(i)]);
-      if (it == local_of.end())
-        throw NoValidResultError(
-            fmt::format("volume '{}': node {} of linking face {} is not a node of the source mesh", c.name,
-                        g.ids[sz(i)], l.face));
-      column[sz(it->second)] = {l.face, i};
+      column[sz(l.band)][g.ids[sz(i)]] = {l.face, i};
       if (i > 0) {
         const Index a = g.ids[sz(i - 1)], b = g.ids[sz(i)];
-        edge_face[{std::min(a, b), std::max(a, b)}] = l.face;
+        edge_face[sz(l.band)][{std::min(a, b), std::max(a, b)}] = l.face;
       }
     }
   }
+  // Rings: each source boundary node's column of nodes, band after band, source to target.
+  std::vector<std::vector<Index>> ring(sz(nl));
   std::vector<Index> boundary;
-  for (Index k = 0; k < nl; ++k)
-    if (column[sz(k)].second >= 0) boundary.push_back(k);
-  const auto ring_node = [&](Index k, Index j) {
-    const Grid& g = grids_.at(column[sz(k)].first);
-    return g.ids[sz(j * (g.m + 1) + column[sz(k)].second)];
-  };
+  for (const auto& [id, col] : column[0]) {
+    auto it = local_of.find(id);
+    if (it == local_of.end())
+      throw NoValidResultError(fmt::format(
+          "volume '{}': node {} of linking face {} is not a node of the source mesh", c.name, id, col.first));
+    std::vector<Index>& r = ring[sz(it->second)];
+    r.push_back(id);
+    for (std::size_t b = 0; b < n_bands; ++b) {
+      auto at = column[b].find(r.back());
+      if (at == column[b].end())
+        throw NoValidResultError(
+            fmt::format("volume '{}': node {} at the top of band {} starts no face of band {}", c.name,
+                        r.back(), b - 1, b));
+      const Grid& g = grids_.at(at->second.first);
+      for (Index j = 1; j <= g.L; ++j) r.push_back(g.ids[sz(j * (g.m + 1) + at->second.second)]);
+    }
+    boundary.push_back(it->second);
+  }
+  std::sort(boundary.begin(), boundary.end());
+  const auto ring_node = [&](Index k, Index j) { return ring[sz(k)][sz(j)]; };
   res_.times.linking += w.seconds();
   w.restart();
 
@@ -814,8 +881,12 @@ void CadSweeper::sweep_volume(std::size_t vi) {
         const std::pair<Index, Index> key{std::min(a, b), std::max(a, b)};
         if (edge_count[key] != 1) continue;
         add_quad(g_side, h, hex, e);
-        auto it = edge_face.find(key);
-        if (it != edge_face.end()) add_quad(by_face[it->second], h, hex, e);
+        std::size_t band = 0;
+        while (band + 1 < n_bands && band_start[band + 1] <= j) ++band;
+        const Index ka = q[sz(e)], kb = q[sz((e + 1) % 4)];
+        const Index ra = ring_node(ka, band_start[band]), rb = ring_node(kb, band_start[band]);
+        auto it = edge_face[band].find({std::min(ra, rb), std::max(ra, rb)});
+        if (it != edge_face[band].end()) add_quad(by_face[it->second], h, hex, e);
       }
     }
   for (auto& [f, g] : by_face) {
@@ -903,14 +974,10 @@ void CadSweeper::run() {
 }
 
 Index auto_layers(const CadTopology& topo, const CadVolumeClass& c, double size) {
-  double total = 0.0;
-  int n = 0;
-  for (const LinkingFace& l : c.linking)
-    for (const CadLoop* run : {&l.right, &l.left}) {
-      for (const CadLoopCurve& k : *run) total += topo.curves.at(k.curve).length;
-      ++n;
-    }
-  return std::max<Index>(1, static_cast<Index>(std::lround(total / std::max(1, n) / size)));
+  double length = 0.0;
+  for (double x : band_lengths(topo, c)) length += x;
+  const Index bands = static_cast<Index>(band_lengths(topo, c).size());
+  return std::max<Index>(std::max<Index>(1, bands), static_cast<Index>(std::lround(length / size)));
 }
 
 /// One layer count per group of volumes that share side curves; the users' counts must agree.

@@ -35,7 +35,10 @@ PolyMesh2 run_gmsh(const std::vector<Loop2>& loops, double size) {
   gmsh::option::setNumber("Mesh.RecombinationAlgorithm", 1);
   gmsh::option::setNumber("Mesh.SubdivisionAlgorithm", 1);
   gmsh::option::setNumber("Mesh.MeshSizeMax", 2.0 * size);
-  gmsh::model::mesh::generate(2);
+  {
+    gmsh_detail::CapturedStdout quiet;  // Blossom prints warnings
+    gmsh::model::mesh::generate(2);
+  }
 
   std::vector<std::size_t> node_tags;
   std::vector<double> coord, param;

@@ -90,72 +90,147 @@ bool check_sweep_pair(const CadTopology& topo, const CadVolume& volume, int sour
                            face_label(topo, target), c);
       return false;
     }
-  std::map<int, int> bottom_use;
-  for (int h : volume.faces) {
-    if (h == source || h == target) continue;
-    const CadFace& f = face_of(topo, h);
-    if (f.loops.size() != 1) {
-      reason = fmt::format(
-          "{} has {} boundary loops; a linking face between the source ({}) and the target "
-          "({}) has one",
-          face_label(topo, h), f.loops.size(), face_label(topo, source), face_label(topo, target));
-      return false;
+  // Band by band from the source: the faces that start on the current front (the source's curves,
+  // then the tops of the band before) run to the target, or to a new front that the next band
+  // starts on (a pipe along a line, an arc and a line has three bands of side faces).
+  std::set<int> front = cs, remaining;
+  for (int h : volume.faces)
+    if (h != source && h != target) remaining.insert(h);
+  const auto pattern_of = [](const std::vector<std::pair<Side, CadLoop>>& runs) {
+    std::string pattern;
+    for (const auto& r : runs)
+      pattern += fmt::format("{}{}", pattern.empty() ? "" : ", ",
+                             r.first == Side::bottom ? "source"
+                             : r.first == Side::top  ? "target"
+                                                     : "side");
+    return pattern;
+  };
+  for (int band = 0;; ++band) {
+    const std::string below = band == 0 ? fmt::format("the source ({})", face_label(topo, source))
+                                        : fmt::format("the faces of band {}", band - 1);
+    std::vector<int> in_band;
+    for (int h : remaining) {
+      for (const CadLoop& l : face_of(topo, h).loops)
+        for (const CadLoopCurve& c : l)
+          if (front.count(c.curve)) {
+            in_band.push_back(h);
+            goto next_face;
+          }
+    next_face:;
     }
-    const CadLoop& loop = f.loops[0];
-    const std::size_t n = loop.size();
-    std::vector<Side> side(n);
-    bool any_b = false, any_t = false;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int c = loop[i].curve;
-      side[i] = cs.count(c) ? Side::bottom : ct.count(c) ? Side::top : Side::other;
-      any_b |= side[i] == Side::bottom;
-      any_t |= side[i] == Side::top;
-    }
-    if (!any_b || !any_t) {
-      reason = fmt::format(
-          "{} does not reach the {} ({}): every face besides the source and target must run from one to the "
-          "other (linking faces in series along the sweep are not supported yet)",
-          face_label(topo, h), any_b ? "target" : "source", face_label(topo, any_b ? target : source));
-      return false;
-    }
-    // Rotate the loop to the start of a bottom run, then read off the runs.
-    std::size_t start = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (side[i] == Side::bottom && side[(i + n - 1) % n] != Side::bottom) {
-        start = i;
-        break;
+    if (in_band.empty()) {
+      if (band == 0) {
+        reason = fmt::format("no face starts on the source ({})", face_label(topo, source));
+      } else {
+        reason = fmt::format(
+            "the linking faces do not reach the target ({}): curve {} at the top of band {} borders no "
+            "further "
+            "face",
+            face_label(topo, target), *front.begin(), band - 1);
       }
-    std::vector<std::pair<Side, CadLoop>> runs;
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = (start + k) % n;
-      if (runs.empty() || runs.back().first != side[i]) runs.push_back({side[i], {}});
-      runs.back().second.push_back(loop[i]);
+      return false;
     }
-    const bool four = runs.size() == 4 && runs[0].first == Side::bottom && runs[1].first == Side::other &&
-                      runs[2].first == Side::top && runs[3].first == Side::other;
-    if (!four) {
-      std::string pattern;
-      for (const auto& r : runs)
-        pattern += fmt::format("{}{}", pattern.empty() ? "" : ", ",
-                               r.first == Side::bottom ? "source"
-                               : r.first == Side::top  ? "target"
-                                                       : "side");
+    std::map<int, int> bottom_use;
+    std::set<int> next_front;
+    std::vector<int> at_target, short_of_target;
+    for (int h : in_band) {
+      remaining.erase(h);
+      const CadFace& f = face_of(topo, h);
+      if (f.loops.size() != 1) {
+        reason = fmt::format(
+            "{} has {} boundary loops; a linking face between the source ({}) and the target ({}) has one",
+            face_label(topo, h), f.loops.size(), face_label(topo, source), face_label(topo, target));
+        return false;
+      }
+      const CadLoop& loop = f.loops[0];
+      const std::size_t n = loop.size();
+      std::vector<Side> side(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const int c = loop[i].curve;
+        side[i] = front.count(c) ? Side::bottom : ct.count(c) ? Side::top : Side::other;
+      }
+      // Rotate the loop to the start of a bottom run, then read off the runs.
+      std::size_t start = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (side[i] == Side::bottom && side[(i + n - 1) % n] != Side::bottom) {
+          start = i;
+          break;
+        }
+      std::vector<std::pair<Side, CadLoop>> runs;
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t i = (start + k) % n;
+        if (runs.empty() || runs.back().first != side[i]) runs.push_back({side[i], {}});
+        runs.back().second.push_back(loop[i]);
+      }
+      LinkingFace lf;
+      lf.face = h;
+      lf.band = band;
+      if (runs.size() == 4 && runs[0].first == Side::bottom && runs[1].first == Side::other &&
+          runs[2].first == Side::top && runs[3].first == Side::other) {
+        lf.bottom = runs[0].second;
+        lf.right = runs[1].second;
+        lf.top = runs[2].second;
+        lf.left = runs[3].second;
+        at_target.push_back(h);
+      } else if (runs.size() == 2 && runs[0].first == Side::bottom && runs[1].first == Side::other &&
+                 runs[1].second.size() == 3) {
+        // Short of the target: side, top, side, the top being the next band's front.
+        lf.bottom = runs[0].second;
+        lf.right = {runs[1].second[0]};
+        lf.top = {runs[1].second[1]};
+        lf.left = {runs[1].second[2]};
+        next_front.insert(lf.top[0].curve);
+        short_of_target.push_back(h);
+      } else {
+        const bool touches_target =
+            std::any_of(side.begin(), side.end(), [](Side x) { return x == Side::top; });
+        reason =
+            runs.size() == 2 && runs[1].first == Side::other
+                ? fmt::format(
+                      "{} starts on {} but does not reach the target ({}): after its bottom it has {} "
+                      "curves, and "
+                      "a linking face that continues into a further face needs exactly 3 (side, top, side)",
+                      face_label(topo, h), below, face_label(topo, target), runs[1].second.size())
+                : fmt::format(
+                      "{} is not four-sided between {} and {}: its loop runs along {} (a linking face "
+                      "needs source, side, target, side){}",
+                      face_label(topo, h), below,
+                      touches_target ? fmt::format("the target ({})", face_label(topo, target))
+                                     : std::string("the next band"),
+                      pattern_of(runs), "");
+        return false;
+      }
+      for (const CadLoopCurve& c : lf.bottom) ++bottom_use[c.curve];
+      linking.push_back(std::move(lf));
+    }
+    if (!at_target.empty() && !short_of_target.empty()) {
       reason = fmt::format(
-          "{} is not four-sided between the source ({}) and the target ({}): its loop runs along {} (a "
-          "linking "
-          "face needs source, side, target, side)",
-          face_label(topo, h), face_label(topo, source), face_label(topo, target), pattern);
+          "{} reaches the target ({}) from {} but {} does not: the side faces must end at the target "
+          "together "
+          "(bands of side faces around the whole section)",
+          face_label(topo, at_target.front()), face_label(topo, target), below,
+          face_label(topo, short_of_target.front()));
       return false;
     }
-    for (const CadLoopCurve& c : runs[0].second) ++bottom_use[c.curve];
-    linking.push_back(LinkingFace{h, runs[0].second, runs[1].second, runs[2].second, runs[3].second});
+    for (int c : front)
+      if (bottom_use[c] != 1) {
+        reason = fmt::format("curve {} of {} borders {} linking faces; it must border one", c, below,
+                             bottom_use[c]);
+        return false;
+      }
+    if (!at_target.empty()) break;
+    if (band > 10000) {
+      reason = "too many bands of side faces";
+      return false;
+    }
+    front = std::move(next_front);
   }
-  for (int c : cs)
-    if (bottom_use[c] != 1) {
-      reason = fmt::format("curve {} of the source ({}) borders {} linking faces; it must border one", c,
-                           face_label(topo, source), bottom_use[c]);
-      return false;
-    }
+  if (!remaining.empty()) {
+    reason =
+        fmt::format("{} lies neither on the source ({}), nor on the target ({}), nor between them",
+                    face_label(topo, *remaining.begin()), face_label(topo, source), face_label(topo, target));
+    return false;
+  }
   return true;
 }
 
@@ -274,10 +349,10 @@ std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,
       for (const LinkingFace& l : cand.linking)
         for (std::size_t w : holders[l.face])
           if (w != i && done[w]) {
-            const bool agrees = !is_cap(w, l.face) && (bottom_curves(topo, l.face, cand.a) ==
-                                                           bottom_curves(topo, l.face, out[w].source) ||
-                                                       bottom_curves(topo, l.face, cand.b) ==
-                                                           bottom_curves(topo, l.face, out[w].source));
+            const bool agrees =
+                !is_cap(w, l.face) &&
+                (bottom_curves(topo, l.face, cand.a) == bottom_curves(topo, l.face, out[w].source) ||
+                 bottom_curves(topo, l.face, cand.b) == bottom_curves(topo, l.face, out[w].source));
             score += agrees ? 10.0 : -10.0;
           }
       if (score > best_score) {

@@ -57,12 +57,17 @@ struct CadTopology {
 };
 
 /// A linking face seen from its volume: its loop split into four logical sides. `bottom` runs on
-/// the source's boundary and `top` on the target's, both in the loop's direction; `right` leads
+/// the source's boundary (or the band below) and `top` on the target's (or the band above), both
+/// in the loop's direction; `right` leads
 /// from the end of `bottom` to the start of `top`, `left` from the end of `top` back to the start
 /// of `bottom`. A periodic face (a cylinder's side) has its seam as both `left` and `right`.
 struct LinkingFace {
   int face = 0;
   CadLoop bottom, right, top, left;
+  /// 0 for a face that starts on the source; k for one that starts on the top of a band k − 1
+  /// face, when the sides are several faces stacked along the sweep (a pipe along a line, an arc
+  /// and a line). A band's faces go round the whole section; the last band ends on the target.
+  int band = 0;
 };
 
 /// The user's choice for one volume (all optional): faces by tag ("12") or by name.
