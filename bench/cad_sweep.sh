@@ -43,4 +43,10 @@ for n in "${pins[@]}"; do
   row "pins_block_$n (defaults)" "$work/pins_block_$n.step"
 done
 row "cylinder r 0.5 h 2, --size 0.0118" "$here/examples/cad/cylinder.step" --size 0.0118
+# The peer: Gmsh's own extrusion of the same disc, same size and layer count, whole process.
+layers=$(/usr/bin/python3 -c "import json; print(json.load(open('$work/report.json'))['volumes'][0]['layers'])")
+/usr/bin/time -f "%e %M" -o "$work/time" /usr/bin/python3 "$here/bench/gmsh_extrude.py" 0.5 2 0.0118 "$layers" \
+  "$work/gmsh.msh" > "$work/gmsh.txt"
+read -r wall rss < "$work/time"
+echo "| Gmsh extrusion of the same disc (bench/gmsh_extrude.py, $layers layers): $(cat "$work/gmsh.txt") | | | | | | | | | | | | $wall | 100% | $((rss / 1024)) |"
 row "loft circle -> square, --size 0.0105" "$here/examples/cad/loft_circle_square.step" --size 0.0105

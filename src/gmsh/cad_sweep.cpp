@@ -711,6 +711,7 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   // ---- interior layers: the linear blend, corrected by the rings' offset (affine part exact,
   // the rest spread by a Laplace solve over the source mesh) ----
   std::vector<std::vector<Index>> layer_ids(sz(L + 1), std::vector<Index>(sz(nl), -1));
+  nodes_.x.reserve(nodes_.x.size() + inner.size() * sz(L));
   for (Index k = 0; k < nl; ++k) {
     layer_ids[0][sz(k)] = src.nodes[sz(k)];
     layer_ids[sz(L)][sz(k)] = tgt.nodes[sz(k)];
@@ -850,15 +851,37 @@ void CadSweeper::sweep_volume(std::size_t vi) {
     g.hex.push_back(hex);
     g.local_face.push_back(lf);
   };
-  std::set<std::pair<Index, Index>> quad_edges;
+  // Boundary edges of the source quads, and per band the CAD face each one's side quads lie on
+  // (0: none), found once rather than per layer.
   std::map<std::pair<Index, Index>, int> edge_count;
   for (const Quad& q : quads)
     for (int e = 0; e < 4; ++e) {
       const Index a = src.nodes[sz(q[sz(e)])], b = src.nodes[sz(q[sz((e + 1) % 4)])];
       ++edge_count[{std::min(a, b), std::max(a, b)}];
     }
-  for (Index j = 0; j < L; ++j)
-    for (const Quad& q : quads) {
+  std::vector<std::array<bool, 4>> on_side(quads.size(), {false, false, false, false});
+  std::vector<std::vector<std::array<int, 4>>> side_face(
+      n_bands, std::vector<std::array<int, 4>>(quads.size(), {0, 0, 0, 0}));
+  for (std::size_t qi = 0; qi < quads.size(); ++qi) {
+    const Quad& q = quads[qi];
+    for (int e = 0; e < 4; ++e) {
+      const Index ka = q[sz(e)], kb = q[sz((e + 1) % 4)];
+      const Index a = src.nodes[sz(ka)], b = src.nodes[sz(kb)];
+      if (edge_count[{std::min(a, b), std::max(a, b)}] != 1) continue;
+      on_side[qi][sz(e)] = true;
+      for (std::size_t band = 0; band < n_bands; ++band) {
+        const Index ra = ring_node(ka, band_start[band]), rb = ring_node(kb, band_start[band]);
+        auto it = edge_face[band].find({std::min(ra, rb), std::max(ra, rb)});
+        if (it != edge_face[band].end()) side_face[band][qi][sz(e)] = it->second;
+      }
+    }
+  }
+  mesh.hexes.reserve(mesh.hexes.size() + quads.size() * sz(L));
+  std::size_t band = 0;
+  for (Index j = 0; j < L; ++j) {
+    while (band + 1 < n_bands && band_start[band + 1] <= j) ++band;
+    for (std::size_t qi = 0; qi < quads.size(); ++qi) {
+      const Quad& q = quads[qi];
       Hex h;
       for (int k = 0; k < 4; ++k) {
         h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
@@ -877,18 +900,12 @@ void CadSweeper::sweep_volume(std::size_t vi) {
         add_quad(by_face[c.target], h, hex, 5);
       }
       for (int e = 0; e < 4; ++e) {
-        const Index a = src.nodes[sz(q[sz(e)])], b = src.nodes[sz(q[sz((e + 1) % 4)])];
-        const std::pair<Index, Index> key{std::min(a, b), std::max(a, b)};
-        if (edge_count[key] != 1) continue;
+        if (!on_side[qi][sz(e)]) continue;
         add_quad(g_side, h, hex, e);
-        std::size_t band = 0;
-        while (band + 1 < n_bands && band_start[band + 1] <= j) ++band;
-        const Index ka = q[sz(e)], kb = q[sz((e + 1) % 4)];
-        const Index ra = ring_node(ka, band_start[band]), rb = ring_node(kb, band_start[band]);
-        auto it = edge_face[band].find({std::min(ra, rb), std::max(ra, rb)});
-        if (it != edge_face[band].end()) add_quad(by_face[it->second], h, hex, e);
+        if (const int f = side_face[band][qi][sz(e)]; f != 0) add_quad(by_face[f], h, hex, e);
       }
     }
+  }
   for (auto& [f, g] : by_face) {
     auto it = std::find(res_.surface_face.begin(), res_.surface_face.end(), f);
     if (it != res_.surface_face.end()) continue;  // an interface, already grouped by its first volume
