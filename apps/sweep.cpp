@@ -13,6 +13,7 @@
 #include <rigidsweep/sweep/outline_mesher.hpp>
 #endif
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -159,10 +160,13 @@ void print_classification(const CadClassification& cls) {
       continue;
     }
     std::string link;
+    int bands = 0;
     for (const LinkingFace& l : c.linking) {
       if (!link.empty()) link += ' ';
       link += face_text(cls.topology, l.face);
+      bands = std::max(bands, l.band + 1);
     }
+    if (bands > 1) link += fmt::format(" (in {} bands along the sweep)", bands);
     fmt::print("  volume {} '{}': source {}, target {}, linking {}; {} layers{}{}\n", c.volume, c.name,
                face_text(cls.topology, c.source), face_text(cls.topology, c.target), link, cls.layers[i],
                c.chosen_by_user ? " (faces chosen by the spec)" : "",

@@ -455,8 +455,13 @@ OJson classification_json(const CadClassification& cls) {
       v["source"] = c.source;
       v["target"] = c.target;
       OJson link = OJson::array();
-      for (const LinkingFace& l : c.linking) link.push_back(l.face);
+      int bands = 0;
+      for (const LinkingFace& l : c.linking) {
+        link.push_back(l.face);
+        bands = std::max(bands, l.band + 1);
+      }
       v["linking"] = std::move(link);
+      v["bands"] = bands;
       v["layers"] = i < cls.layers.size() ? cls.layers[i] : 0;
       v["chosen_by_user"] = c.chosen_by_user;
       v["candidate_pairs"] = c.candidates;
