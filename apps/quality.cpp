@@ -140,13 +140,22 @@ void print_summary(const QualityArgs& a, const LoadedMesh& mesh, const QualityRe
 
   if (!r.worst.empty()) {
     fmt::print("\nworst {} by scaled Jacobian:\n", r.worst.size());
-    fmt::print("  {:>9} {:>9} {:>6}  {:<40} {:>11}  {}\n", "id", "tag", "layer", "centroid", "SJ", "at");
+    // A mesh of several volumes (a CAD sweep's blocks): name the volume of each.
+    const HexMesh* hm = mesh.hex ? &*mesh.hex : nullptr;
+    const bool blocks = hm && !hm->block.empty();
+    const auto volume_of = [&](Index id) -> std::string {
+      const Index b = hm->block[static_cast<std::size_t>(id)];
+      return static_cast<std::size_t>(b) < hm->block_names.size() ? hm->block_names[static_cast<std::size_t>(b)]
+                                                                  : fmt::format("block_{}", b);
+    };
+    fmt::print("  {:>9} {:>9} {:>6}  {:<40} {:>11}  {}{}\n", "id", "tag", "layer", "centroid", "SJ", "at",
+               blocks ? "  volume" : "");
     for (const WorstElement& w : r.worst) {
       const std::string c =
           fmt::format("({:.6g}, {:.6g}, {:.6g})", w.centroid.x(), w.centroid.y(), w.centroid.z());
-      fmt::print("  {:>9} {:>9} {:>6}  {:<40} {:>11}  {}\n", w.id, w.tag,
+      fmt::print("  {:>9} {:>9} {:>6}  {:<40} {:>11}  {}{}\n", w.id, w.tag,
                  w.layer >= 0 ? std::to_string(w.layer) : "-", c, value_text(w.scaled_jacobian),
-                 sample_text(r, w.sample));
+                 sample_text(r, w.sample), blocks ? "  " + volume_of(w.id) : std::string());
     }
   }
 
