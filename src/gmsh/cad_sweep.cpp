@@ -270,7 +270,12 @@ void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
     std::vector<std::size_t> tags;
     std::vector<double> coord, param;
     gmsh::model::mesh::getNodes(tags, coord, param, 2, f, /*includeBoundary=*/true, false);
-    for (std::size_t k = 0; k < tags.size(); ++k)
+    // With includeBoundary, Gmsh lists the boundary's nodes in an order that changes from run to
+    // run (its entities by address): number ours by Gmsh's node tags, so the output is repeatable.
+    std::vector<std::size_t> by_tag(tags.size());
+    for (std::size_t k = 0; k < by_tag.size(); ++k) by_tag[k] = k;
+    std::sort(by_tag.begin(), by_tag.end(), [&](std::size_t a, std::size_t b) { return tags[a] < tags[b]; });
+    for (std::size_t k : by_tag)
       if (!gmsh_node_.count(tags[k]))
         gmsh_node_[tags[k]] = sz(nodes_.add(Vec3(coord[3 * k], coord[3 * k + 1], coord[3 * k + 2]))) + 1;
   }
