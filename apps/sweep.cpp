@@ -13,6 +13,8 @@
 #include <rigidsweep/sweep/outline_mesher.hpp>
 #endif
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -49,11 +51,8 @@ bool given_size(const CLI::App& sub) {
 /// The spec's text, to tell a CAD spec from a path spec (IoError as the readers give it).
 std::string read_spec_text(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
-  if (!in) {
-    std::error_code ec;
-    if (!fs::exists(p, ec)) throw IoError(fmt::format("cannot open '{}': no such file", p.string()));
-    throw IoError(fmt::format("cannot read '{}'", p.string()));
-  }
+  // The same message as the spec reader's (config/json_doc.cpp), so the CLI and Python agree.
+  if (!in) throw IoError(fmt::format("cannot open '{}': {}", p.string(), std::strerror(errno)));
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -33,6 +33,13 @@ std::string face_vertices(const Face& f) {
 }
 
 bool segments_intersect(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
+  // Segments whose bounding boxes are apart do not meet. Checked first: on nearly collinear
+  // segments (a straight side of an outline) the orientations below are round-off with any sign.
+  if (std::max(p1.x(), p2.x()) < std::min(q1.x(), q2.x()) ||
+      std::max(q1.x(), q2.x()) < std::min(p1.x(), p2.x()) ||
+      std::max(p1.y(), p2.y()) < std::min(q1.y(), q2.y()) ||
+      std::max(q1.y(), q2.y()) < std::min(p1.y(), p2.y()))
+    return false;
   const double o1 = orient(p1, p2, q1), o2 = orient(p1, p2, q2);
   const double o3 = orient(q1, q2, p1), o4 = orient(q1, q2, p2);
   if (o1 == 0.0 && o2 == 0.0) {  // collinear: overlap of the projections

@@ -874,14 +874,30 @@ void assign_layers(const CadSweepSpec& spec, CadClassification& cls) {
     if (wanted[i] > 0) {
       auto it = group_layers.find(r);
       if (it != group_layers.end() && group_setter.count(r) && it->second != wanted[i]) {
-        // Name a curve the two share, through the chain of volumes.
+        // Name a side curve the two share (when they meet directly, not through a chain of volumes).
+        const std::size_t j = group_setter[r];
+        const auto side_curves = [&](std::size_t v) {
+          std::map<int, int> out;  // curve -> linking face
+          for (const LinkingFace& l : cls.volumes[v].linking)
+            for (const CadLoop* run : {&l.right, &l.left})
+              for (const CadLoopCurve& k : *run) out.emplace(k.curve, l.face);
+          return out;
+        };
+        const std::map<int, int> sj = side_curves(j), si = side_curves(i);
+        std::string where;
+        for (const auto& [curve, face] : si)
+          if (auto m = sj.find(curve); m != sj.end()) {
+            where = face == m->second
+                        ? fmt::format(" (curve {}, a side of face {} in both)", curve, face)
+                        : fmt::format(" (curve {}, a side of face {} in '{}' and of face {} in '{}')", curve,
+                                      m->second, cls.volumes[j].name, face, cls.volumes[i].name);
+            break;
+          }
         throw InvalidInputError(fmt::format(
             "{}: layer counts conflict: volume '{}' asks for {} layers and volume '{}' for {}, but their "
-            "sides "
-            "are joined through shared linking faces (the volumes meeting along a shared edge must have the "
-            "same number of layers)",
-            cls.topology.file, cls.volumes[group_setter[r]].name, it->second, cls.volumes[i].name,
-            wanted[i]));
+            "sides are joined through shared linking faces{} (the volumes meeting along a shared edge must "
+            "have the same number of layers)",
+            cls.topology.file, cls.volumes[j].name, it->second, cls.volumes[i].name, wanted[i], where));
       }
       group_layers[r] = wanted[i];
       group_setter[r] = i;

@@ -238,8 +238,12 @@ std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < topo.volumes.size(); ++i)
     if (!cands[i].empty()) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t x, std::size_t y) { return cands[x].size() < cands[y].size(); });
+  // The user's choices first, so that their neighbours follow them (a shared linking face runs the
+  // same way in both volumes); then the volumes with fewer pairs to choose from.
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    if (out[x].chosen_by_user != out[y].chosen_by_user) return out[x].chosen_by_user;
+    return cands[x].size() < cands[y].size();
+  });
   std::vector<bool> done(topo.volumes.size(), false);
   const auto is_cap = [&](std::size_t w, int f) { return out[w].source == f || out[w].target == f; };
 

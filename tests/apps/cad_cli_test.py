@@ -307,7 +307,7 @@ def layer_conflict(ctx):
         return SKIP
     ctx.write("spec.json", json.dumps({"geometry": {"file": ctx.cad("rod_in_tube")},
                                        "volumes": {"rod": {"layers": 10}, "tube": {"layers": 20}}}))
-    expect_failure(ctx, ["sweep", "spec.json", *OUT], 1, "'rod'", "'tube'", "10", "20")
+    expect_failure(ctx, ["sweep", "spec.json", *OUT], 1, "'rod'", "'tube'", "10", "20", "face 1")
     # Agreeing counts and faces by tag are honoured.
     ctx.write("ok.json", json.dumps({"geometry": {"file": ctx.cad("rod_in_tube")}, "size": 0.1,
                                      "volumes": {"rod": {"source": 3, "target": 2, "layers": 12},

@@ -624,6 +624,28 @@ TEST(Untangle, CrossingBoundaryAndClockwiseBoundaryAreDetected) {
   EXPECT_TRUE(find_boundary_obstructions(m, m.points, fixed).empty());
 }
 
+TEST(Untangle, StraightSidesTurnedByAnyAngleDoNotCross) {
+  // Two edges on one straight side, apart, are nearly collinear after a rotation: their
+  // orientations are round-off of any sign, which once read as a crossing (the CAD sweep of a
+  // 2 x 2 pins block stopped on its straight outer side). Turned through many angles and moved far
+  // from the origin, the grid's fixed boundary has no obstruction.
+  PolyMesh2 m = quad_grid(12, 12);
+  const std::vector<Index> fixed = boundary_vertices(m);
+  int crossings = 0;
+  for (int k = 0; k < 360; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / 360.0 + 1e-3;
+    std::vector<Vec2> x = m.points;
+    for (Vec2& p : x)
+      p = Vec2(2.4 * (std::cos(a) * p.x() - std::sin(a) * p.y()) + 0.3,
+               2.4 * (std::sin(a) * p.x() + std::cos(a) * p.y()) - 1.7);
+    for (const auto& o : find_boundary_obstructions(m, x, fixed))
+      if (o.kind == ObstructionKind::boundary_crossing) {
+        if (crossings++ < 3) ADD_FAILURE() << "angle " << a << ": " << o.message;
+      }
+  }
+  EXPECT_EQ(crossings, 0);
+}
+
 // ---- (e) budgets, callbacks, input checks ----------------------------------------------------------
 
 TEST(Untangle, CallbackCanStopAndTimeIsBounded) {

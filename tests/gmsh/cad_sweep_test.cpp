@@ -11,12 +11,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -38,16 +40,40 @@ TEST(CadSweep, NeedsTheGmshModule) {
 
 namespace fs = std::filesystem;
 
+/// A pins file (not committed) is made once per build folder by examples/cad/make_cad_examples.py
+/// (Debian's python3-gmsh), written in a folder of its own and renamed, so that test processes
+/// running side by side never read a half-written file.
+std::string pins_file(int pins) {
+  const fs::path dir = fs::path(RIGIDSWEEP_BINARY_DIR) / "tests" / "gmsh_pins";
+  const fs::path file = dir / ("pins_block_" + std::to_string(pins) + ".step");
+  if (fs::exists(file)) return file.string();
+  const fs::path tmp =
+      dir / ("tmp_" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  fs::create_directories(tmp);
+  const std::string cmd = std::string(RIGIDSWEEP_PYTHON) + " " + RIGIDSWEEP_SOURCE_DIR +
+                          "/examples/cad/make_cad_examples.py " + tmp.string() + " --pins " +
+                          std::to_string(pins) + " > " + (tmp / "log.txt").string() + " 2>&1";
+  if (std::system(cmd.c_str()) != 0 || !fs::exists(tmp / file.filename()))
+    throw std::runtime_error("could not make " + file.string() + " with: " + cmd);
+  fs::rename(tmp / file.filename(), file);
+  fs::remove_all(tmp);
+  return file.string();
+}
+
 std::string cad_file(const std::string& stem) {
+  if (stem.rfind("pins_block_", 0) == 0) return pins_file(std::stoi(stem.substr(11)));
   return (fs::path(RIGIDSWEEP_SOURCE_DIR) / "examples" / "cad" / (stem + ".step")).string();
 }
 
 /// An example and the source/target pair (unordered) of each volume, by volume name, as
-/// examples/cad/README.md names them.
+/// examples/cad/README.md names them. A pins block (N pins through a block of height 2, made by
+/// make_cad_examples.py --pins N) is renumbered by the fragment: there the caps a person would
+/// choose are the faces at z = 0 and z = 2, and each pin's side is shared with the block.
 struct Example {
   std::string stem;
   std::map<std::string, std::set<int> > pairs;
   std::set<int> shared_faces;  ///< faces between two volumes (after the fragment)
+  int pins = 0;
 };
 
 std::ostream& operator<<(std::ostream& os, const Example& e) {
@@ -64,6 +90,8 @@ const std::vector<Example>& examples() {
       {"plate_hole_loft", {{"plate", {2, 4}}}, {}},
       {"rod_in_tube", {{"rod", {3, 2}}, {"tube", {6, 5}}}, {1}},
       {"stacked", {{"cylinder", {3, 2}}, {"loft", {2, 8}}, {"block", {8, 13}}}, {2, 8}},
+      {"pins_block_4", {}, {}, 4},  // 2 x 2 pins: once stopped on a false crossing of its straight side
+      {"pins_block_6", {}, {}, 6},
   };
   return all;
 }
@@ -136,6 +164,17 @@ std::map<FaceKey, std::vector<Index> > hex_faces(const HexMesh& m) {
       out[key_of(q)].push_back(static_cast<Index>(h));
     }
   return out;
+}
+
+/// Faces that two volumes of the model hold.
+std::set<int> shared_faces_of(const CadTopology& topo) {
+  std::map<int, int> holders;
+  for (const CadVolume& v : topo.volumes)
+    for (int f : v.faces) ++holders[f];
+  std::set<int> shared;
+  for (const auto& [f, n] : holders)
+    if (n > 1) shared.insert(f);
+  return shared;
 }
 
 class CadExample : public ::testing::TestWithParam<Example> {};
@@ -219,7 +258,32 @@ TEST_P(CadExample, NoInvertedHexAndHexCountsAreSourceQuadsTimesLayers) {
 
 TEST_P(CadExample, ClassificationPicksThePairAPersonWould) {
   const Example& ex = GetParam();
-  const CadClassification& cls = swept(ex.stem).result.classification;
+  const CadSweepResult& r = swept(ex.stem).result;
+  const CadClassification& cls = r.classification;
+  if (ex.pins > 0) {
+    // The block and each pin sweep from z = 0 to z = 2 (either way): their cap groups lie there.
+    ASSERT_EQ(cls.volumes.size(), static_cast<std::size_t>(ex.pins) + 1);
+    for (const CadVolumeClass& c : cls.volumes) {
+      EXPECT_TRUE(c.name == "block" || c.name.rfind("pin_", 0) == 0) << c.name;
+      EXPECT_TRUE(c.sweepable) << c.reason;
+      std::set<double> z;
+      for (const std::string& g : {c.name + "_source", c.name + "_target"}) {
+        auto it = std::find_if(r.mesh.surfaces.begin(), r.mesh.surfaces.end(),
+                               [&](const FaceGroup& f) { return f.name == g; });
+        ASSERT_NE(it, r.mesh.surfaces.end()) << g;
+        double lo = 1e300, hi = -1e300;
+        for (const Quad& q : it->quads)
+          for (Index v : q) {
+            lo = std::min(lo, r.mesh.nodes[static_cast<std::size_t>(v)].z());
+            hi = std::max(hi, r.mesh.nodes[static_cast<std::size_t>(v)].z());
+          }
+        EXPECT_NEAR(lo, hi, 1e-12) << g << " is not a horizontal face";
+        z.insert(std::round(lo * 1e6) / 1e6);
+      }
+      EXPECT_EQ(z, (std::set<double>{0.0, 2.0})) << c.name;
+    }
+    return;
+  }
   ASSERT_EQ(cls.volumes.size(), ex.pairs.size());
   for (const CadVolumeClass& c : cls.volumes) {
     ASSERT_TRUE(ex.pairs.count(c.name)) << ex.stem << ": unexpected volume name '" << c.name << "'";
@@ -265,10 +329,12 @@ TEST_P(CadExample, GroupsCoverEveryCadFaceOnceAndTheMeshIsConformal) {
   std::set<int> grouped;
   for (const auto& [f, g] : group_of) grouped.insert(f);
   EXPECT_EQ(grouped, faces);
-  std::set<int> shared;
-  for (const auto& [f, n] : holders)
-    if (n > 1) shared.insert(f);
-  EXPECT_EQ(shared, ex.shared_faces);
+  const std::set<int> shared = shared_faces_of(topo);
+  if (ex.pins > 0) {
+    EXPECT_EQ(shared.size(), static_cast<std::size_t>(ex.pins)) << "each pin's side, shared with the block";
+  } else {
+    EXPECT_EQ(shared, ex.shared_faces);
+  }
 
   // Conformal: every hex face belongs to one or two hexes; the faces of one hex are exactly the
   // quads of the CAD faces on the boundary (not the shared ones), each once.
@@ -360,11 +426,15 @@ TEST_P(CadExample, AssemblyNodesAreSharedAndSharedFacesJoinOneHexOfEachVolume) {
         }
   }
   EXPECT_EQ(close_pairs, 0u);
-  if (ex.shared_faces.empty()) return;
+  const std::set<int> shared = shared_faces_of(topo);
+  if (ex.pins == 0) {
+    EXPECT_EQ(shared, ex.shared_faces);
+  }
+  if (shared.empty()) return;
 
   // Each shared face's quads are faces of exactly two hexes, one of each volume holding it.
   const std::map<FaceKey, std::vector<Index> > hf = hex_faces(m);
-  for (int f : ex.shared_faces) {
+  for (int f : shared) {
     std::vector<std::size_t> vols;
     for (std::size_t i = 0; i < topo.volumes.size(); ++i)
       if (std::count(topo.volumes[i].faces.begin(), topo.volumes[i].faces.end(), f)) vols.push_back(i);
@@ -495,6 +565,24 @@ TEST(CadSweepBadInput, BoxWithABossIsRefusedNamingTheVolumeAndTheFace) {
   }
 }
 
+TEST(CadSweepChoice, ChoosingTheTubesSourceTurnsTheRodToo) {
+  // The tube from z = 0 (face 6, as examples/cad/README.md has it), the rod left free: the rod
+  // must follow through their shared side face 1 (it used to be swept the other way, and the
+  // sweep stopped with "node 0 of linking face 1 is not a node of the source mesh").
+  CadSweepSpec spec;
+  spec.file = cad_file("rod_in_tube");
+  spec.volumes["tube"].source = "6";
+  const CadSweepResult r = sweep_cad(spec);
+  ASSERT_EQ(r.classification.volumes.size(), 2u);
+  for (const CadVolumeClass& c : r.classification.volumes)
+    EXPECT_EQ(c.source, c.name == "rod" ? 3 : 6) << c.name;
+  EXPECT_EQ(r.volumes[0].hexes + r.volumes[1].hexes, r.mesh.n_hexes());
+  // The same mesh as the automatic one, up to the direction of the layers.
+  const CadSweepResult& a = swept("rod_in_tube").result;
+  EXPECT_EQ(a.mesh.n_hexes(), r.mesh.n_hexes());
+  EXPECT_EQ(a.mesh.n_nodes(), r.mesh.n_nodes());
+}
+
 TEST(CadSweepBadInput, MissingFileIsAnIoErrorNamingIt) {
   CadSweepSpec spec;
   spec.file = (fs::temp_directory_path() / "rigidsweep_no_such_part.step").string();
@@ -518,6 +606,8 @@ TEST(CadSweepBadInput, LayerConflictInTheRodAndTubeNamesBothVolumes) {
     const std::string m = e.what();
     EXPECT_NE(m.find("'rod'"), std::string::npos) << m;
     EXPECT_NE(m.find("'tube'"), std::string::npos) << m;
+    // The edge they meet along: a side curve of the shared face 1 (the rod's side).
+    EXPECT_NE(m.find("a side of face 1 in both"), std::string::npos) << m;
   }
   // Agreeing counts are honoured.
   spec.volumes["rod"].layers = 7;

@@ -419,5 +419,56 @@ TEST(CadClassify, TwoVolumesSharingAFaceAgreeOnItAndItIsNeverTheTargetOfBoth) {
   EXPECT_FALSE(turned[0].target == turned[1].target);
 }
 
+/// A rod in a tube, as after the fragment: the rod's side (face 1) is a linking face of both.
+/// Rod: circles 1 (bottom, vertex 1) and 2 (top, vertex 2), seam 3; faces 1 side, 2 top disc,
+/// 3 bottom disc. Tube: outer circles 4 (bottom) and 5 (top), seam 6; faces 4 outer side, 5 top
+/// annulus (circles 5 and 2), 6 bottom annulus (circles 4 and 1). Each volume has one pair.
+CadTopology rod_in_tube() {
+  Builder b;
+  const double pi = std::acos(-1.0);
+  b.curve(1, 1, 1, 0.8 * pi, "Circle");
+  b.curve(2, 2, 2, 0.8 * pi, "Circle");
+  b.curve(3, 1, 2, 2.0, "Line");
+  b.curve(4, 3, 3, 1.6 * pi, "Circle");
+  b.curve(5, 4, 4, 1.6 * pi, "Circle");
+  b.curve(6, 3, 4, 2.0, "Line");
+  b.face(1, {{{2, true}, {3, true}, {1, false}, {3, false}}}, 1.6 * pi, "Cylinder");
+  b.face(2, {{{2, false}}}, 0.16 * pi);
+  b.face(3, {{{1, true}}}, 0.16 * pi);
+  b.face(4, {{{5, true}, {6, true}, {4, false}, {6, false}}}, 3.2 * pi, "Cylinder");
+  b.face(5, {{{5, false}}, {{2, true}}}, 0.48 * pi);
+  b.face(6, {{{4, true}}, {{1, false}}}, 0.48 * pi);
+  b.volume(1, "rod", {1, 2, 3});
+  b.volume(2, "tube", {4, 5, 6, 1});
+  b.t.file = "rod_in_tube.step";
+  return b.t;
+}
+
+TEST(CadClassify, AVolumeNextToAChosenOneFollowsItsDirectionThroughASharedLinkingFace) {
+  const CadTopology t = rod_in_tube();
+  const auto bottom_of = [](const CadVolumeClass& v, int face) {
+    for (const LinkingFace& l : v.linking)
+      if (l.face == face) return curves_of(l.bottom);
+    return std::set<int>{};
+  };
+  // Without choices: the rod from its lower tag (2, the top), the tube the same way.
+  const std::vector<CadVolumeClass> c = classify_volumes(t);
+  ASSERT_TRUE(c[0].sweepable && c[1].sweepable) << c[0].reason << c[1].reason;
+  EXPECT_EQ(c[0].candidates, 1);
+  EXPECT_EQ(c[1].candidates, 1);
+  EXPECT_EQ(c[0].source, 2);
+  EXPECT_EQ(c[1].source, 5);
+  EXPECT_EQ(bottom_of(c[0], 1), bottom_of(c[1], 1));
+  // The tube chosen from the bottom (face 6): the rod, free, follows it through the shared side,
+  // although it comes first and its lower tag would make it start at the top.
+  const std::vector<CadVolumeClass> turned = classify_volumes(t, {{"tube", CadVolumeChoice{"6", "", 0}}});
+  EXPECT_EQ(turned[1].source, 6);
+  EXPECT_EQ(turned[1].target, 5);
+  EXPECT_EQ(turned[0].source, 3) << "the rod does not follow the user's choice next to it";
+  EXPECT_EQ(turned[0].target, 2);
+  EXPECT_EQ(bottom_of(turned[0], 1), (std::set<int>{1}));
+  EXPECT_EQ(bottom_of(turned[1], 1), (std::set<int>{1}));
+}
+
 }  // namespace
 }  // namespace rigidsweep
