@@ -145,8 +145,9 @@ void print_summary(const QualityArgs& a, const LoadedMesh& mesh, const QualityRe
     const bool blocks = hm && !hm->block.empty();
     const auto volume_of = [&](Index id) -> std::string {
       const Index b = hm->block[static_cast<std::size_t>(id)];
-      return static_cast<std::size_t>(b) < hm->block_names.size() ? hm->block_names[static_cast<std::size_t>(b)]
-                                                                  : fmt::format("block_{}", b);
+      return static_cast<std::size_t>(b) < hm->block_names.size()
+                 ? hm->block_names[static_cast<std::size_t>(b)]
+                 : fmt::format("block_{}", b);
     };
     fmt::print("  {:>9} {:>9} {:>6}  {:<40} {:>11}  {}{}\n", "id", "tag", "layer", "centroid", "SJ", "at",
                blocks ? "  volume" : "");
