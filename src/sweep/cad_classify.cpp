@@ -76,9 +76,10 @@ std::set<int> bottom_curves(const CadTopology& topo, int face, int source) {
 
 }  // namespace
 
-bool check_sweep_pair(const CadTopology& topo, const CadVolume& volume, int source, int target,
-                      std::vector<LinkingFace>& linking, std::string& reason) {
-  linking.clear();
+namespace {
+
+bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, int target,
+                std::vector<LinkingFace>& linking, std::string& reason) {
   if (source == target) {
     reason = fmt::format("the source and target are the same face ({})", face_label(topo, source));
     return false;
@@ -232,6 +233,16 @@ bool check_sweep_pair(const CadTopology& topo, const CadVolume& volume, int sour
     return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool check_sweep_pair(const CadTopology& topo, const CadVolume& volume, int source, int target,
+                      std::vector<LinkingFace>& linking, std::string& reason) {
+  linking.clear();
+  if (check_pair(topo, volume, source, target, linking, reason)) return true;
+  linking.clear();
+  return false;
 }
 
 std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,

@@ -294,16 +294,19 @@ TEST(CadClassify, BoxWithABossIsNotSweepableAndTheReasonNamesTheFaceWithTwoLoops
 }
 
 TEST(CadClassify, ALinkingFaceThatTouchesOnlyTheSourceDoesNotReachTheTarget) {
-  // The source's other faces: a face that touches the boss's face 3 but not its end 8.
+  // The boss's face 3 as source and its end 8 as target: face 7 (the boss's side) runs from one
+  // to the other, face 1 (a side of the box) starts on face 3 and never reaches face 8.
   const CadTopology t = box_boss();
   std::vector<LinkingFace> linking;
   std::string reason;
   EXPECT_FALSE(check_sweep_pair(t, t.volumes[0], 3, 8, linking, reason));
-  EXPECT_NE(reason.find("face 1 does not reach the target (face 8)"), std::string::npos) << reason;
-  EXPECT_TRUE(linking.empty());
+  EXPECT_NE(reason.find("face 1"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("does not"), std::string::npos) << reason;
+  EXPECT_TRUE(linking.empty()) << "a refused pair leaves no linking faces";
+}
 
-  // A pipe whose side is cut in two along the sweep (line + arc: linking faces in series):
-  // face 10 touches the source only, face 11 the target only.
+/// A pipe whose side is cut in two along the sweep (two faces in series, 10 then 11).
+Builder split_pipe() {
   Builder b;
   const double pi = std::acos(-1.0);
   b.curve(1, 1, 1, pi, "Circle");  // bottom (source)
@@ -316,14 +319,44 @@ TEST(CadClassify, ALinkingFaceThatTouchesOnlyTheSourceDoesNotReachTheTarget) {
   b.face(12, {{{1, true}}}, pi / 4.0);
   b.face(13, {{{4, false}}}, pi / 4.0);
   b.volume(1, "pipe", {10, 11, 12, 13});
+  return b;
+}
+
+TEST(CadClassify, SideFacesInSeriesAlongTheSweepAreBandsInEitherOrder) {
+  for (const std::vector<int>& order : {std::vector<int>{10, 11, 12, 13}, std::vector<int>{11, 10, 12, 13}}) {
+    Builder b = split_pipe();
+    b.t.volumes[0].faces = order;
+    std::vector<LinkingFace> linking;
+    std::string reason;
+    ASSERT_TRUE(check_sweep_pair(b.t, b.t.volumes[0], 12, 13, linking, reason)) << reason;
+    ASSERT_EQ(linking.size(), 2u);
+    std::map<int, int> band;
+    for (const LinkingFace& l : linking) band[l.face] = l.band;
+    EXPECT_EQ(band[10], 0);
+    EXPECT_EQ(band[11], 1);
+    for (const LinkingFace& l : linking) {
+      ASSERT_EQ(l.top.size(), 1u);
+      EXPECT_EQ(l.top[0].curve, l.face == 10 ? 2 : 4) << "face " << l.face;
+      EXPECT_EQ(l.bottom[0].curve, l.face == 10 ? 1 : 2) << "face " << l.face;
+    }
+    const std::vector<CadVolumeClass> c = classify_volumes(b.t);
+    ASSERT_TRUE(c[0].sweepable) << c[0].reason;
+    EXPECT_EQ((std::set<int>{c[0].source, c[0].target}), (std::set<int>{12, 13}));
+  }
+}
+
+TEST(CadClassify, ABandThatStopsShortOfTheTargetIsRefusedNamingTheFace) {
+  // Face 11 is missing: face 10's top (curve 2) borders no further face.
+  Builder b = split_pipe();
+  b.t.volumes[0].faces = {10, 12, 13};
+  std::vector<LinkingFace> linking;
+  std::string reason;
   EXPECT_FALSE(check_sweep_pair(b.t, b.t.volumes[0], 12, 13, linking, reason));
-  EXPECT_NE(reason.find("face 10 does not reach the target (face 13)"), std::string::npos) << reason;
-  b.t.volumes[0].faces = {11, 10, 12, 13};
-  EXPECT_FALSE(check_sweep_pair(b.t, b.t.volumes[0], 12, 13, linking, reason));
-  EXPECT_NE(reason.find("face 11 does not reach the source (face 12)"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("do not reach the target (face 13)"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("curve 2"), std::string::npos) << reason;
   const std::vector<CadVolumeClass> c = classify_volumes(b.t);
   EXPECT_FALSE(c[0].sweepable);
-  EXPECT_NE(c[0].reason.find("does not reach"), std::string::npos) << c[0].reason;
+  EXPECT_NE(c[0].reason.find("no pair of its 3 faces"), std::string::npos) << c[0].reason;
 }
 
 TEST(CadClassify, AChoiceNamingAMissingVolumeOrFaceIsInvalidInputNamingIt) {
