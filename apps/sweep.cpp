@@ -142,6 +142,36 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
   }
 }
 
+/// Counts the inverted hexes (refusing any: never write one silently), then writes the mesh and,
+/// with --report, the report, all or nothing. \returns the quality report and the write time.
+template <class WriteReport>
+std::pair<QualityReport, double> check_and_write(const SweepArgs& a, const HexMesh& mesh, double read_seconds,
+                                                 const std::string& spec_file, WriteReport&& write_report) {
+  QualityReport quality = hex_quality_report(mesh);
+  if (quality.n_inverted > 0)
+    throw NoValidResultError(fmt::format("{} hexes are inverted; nothing was written", quality.n_inverted),
+                             quality.worst.empty() ? -1 : quality.worst.front().id);
+  const Stopwatch write_clock;
+  StagedOutputs staged;
+  MeshWriteOptions write_options;
+  write_options.msh_version = a.msh_version;
+  write_options.binary = a.binary;
+  staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh, write_options); });
+  if (!a.report.empty()) {
+    SweepReportContext context;
+    context.version = RIGIDSWEEP_VERSION;
+    context.spec_file = spec_file;
+    context.output_file = a.output;
+    context.read_seconds = read_seconds;
+    context.write_seconds = write_clock.seconds();
+    context.quality = &quality;
+    staged.write(a.report, [&](const fs::path& p) { write_report(p, context); });
+  }
+  throw_if_interrupted();
+  staged.commit_all();
+  return {std::move(quality), write_clock.seconds()};
+}
+
 /// The faces of a volume for the summary: "12" or "12 ('top')" when the face has a name of its own.
 std::string face_text(const CadTopology& topo, int f) {
   const CadFace& face = topo.faces.at(f);
@@ -175,7 +205,6 @@ void print_classification(const CadClassification& cls) {
 }
 
 void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec_path, bool from_json) {
-  const fs::path out_path(a.output);
   const Stopwatch read_clock;
   CadSweepSpec spec;
   if (from_json)
@@ -199,7 +228,6 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
   const double read_seconds = read_clock.seconds();
 #ifndef RIGIDSWEEP_HAVE_GMSH
   (void)read_seconds;
-  (void)out_path;
   throw InvalidInputError(fmt::format(
       "{}: sweeping a CAD file needs the Gmsh module, and this build has none (rebuild with the Gmsh SDK, "
       "RIGIDSWEEP_WITH_GMSH)",
@@ -234,30 +262,11 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     throw;
   }
   throw_if_interrupted();
-  const QualityReport quality = hex_quality_report(result.mesh);
-  if (quality.n_inverted > 0)
-    throw NoValidResultError(fmt::format("{} hexes are inverted; nothing was written", quality.n_inverted),
-                             quality.worst.empty() ? -1 : quality.worst.front().id);
-  const Stopwatch write_clock;
-  StagedOutputs staged;
-  MeshWriteOptions write_options;
-  write_options.msh_version = a.msh_version;
-  write_options.binary = a.binary;
-  staged.write(out_path, [&](const fs::path& p) { write_hex_mesh(p, result.mesh, write_options); });
-  double write_seconds = write_clock.seconds();
-  if (!a.report.empty()) {
-    SweepReportContext context;
-    context.version = RIGIDSWEEP_VERSION;
-    context.spec_file = from_json ? a.spec : "";
-    context.output_file = a.output;
-    context.read_seconds = read_seconds;
-    context.write_seconds = write_seconds;
-    context.quality = &quality;
-    staged.write(a.report, [&](const fs::path& p) { write_cad_sweep_report(p, spec, result, context); });
-  }
-  throw_if_interrupted();
-  staged.commit_all();
-  write_seconds = write_clock.seconds();
+  const auto [quality, write_seconds] =
+      check_and_write(a, result.mesh, read_seconds, from_json ? a.spec : "",
+                      [&](const fs::path& p, const SweepReportContext& context) {
+                        write_cad_sweep_report(p, spec, result, context);
+                      });
   if (a.quiet) return;
   fmt::print("rigidsweep sweep: {}\n", spec.file);
   print_classification(result.classification);
@@ -364,32 +373,10 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   stage([&] { sweeper.layers(); });
   SweepResult result;
   stage([&] { result = sweeper.run(); });
-  const QualityReport quality = hex_quality_report(result.mesh);
-  if (quality.n_inverted > 0)  // the sweeper's own check refuses these; never write one silently
-    throw NoValidResultError(fmt::format("{} hexes are inverted; nothing was written", quality.n_inverted),
-                             quality.worst.empty() ? -1 : quality.worst.front().id);
-
-  // ---- outputs --------------------------------------------------------------------------------------
-  const Stopwatch write_clock;
-  StagedOutputs staged;
-  MeshWriteOptions write_options;
-  write_options.msh_version = a.msh_version;
-  write_options.binary = a.binary;
-  staged.write(out_path, [&](const fs::path& p) { write_hex_mesh(p, result.mesh, write_options); });
-  double write_seconds = write_clock.seconds();
-  if (!a.report.empty()) {
-    SweepReportContext context;
-    context.version = RIGIDSWEEP_VERSION;
-    context.spec_file = a.spec;
-    context.output_file = a.output;
-    context.read_seconds = read_seconds;
-    context.write_seconds = write_seconds;
-    context.quality = &quality;
-    staged.write(a.report, [&](const fs::path& p) { write_sweep_report(p, spec, result, context); });
-  }
-  throw_if_interrupted();
-  staged.commit_all();
-  write_seconds = write_clock.seconds();
+  const auto [quality, write_seconds] = check_and_write(
+      a, result.mesh, read_seconds, a.spec, [&](const fs::path& p, const SweepReportContext& context) {
+        write_sweep_report(p, spec, result, context);
+      });
   if (!a.quiet) print_summary(a, spec, result, quality, read_seconds, write_seconds);
 }
 
