@@ -317,6 +317,22 @@ std::vector<std::pair<Index, int>> match_hex_faces(const std::vector<Hex>& hexes
   return result;
 }
 
+std::vector<Index> face_group_owners(const HexMesh& m) {
+  std::vector<Index> owner;
+  for (const FaceGroup& grp : m.surfaces) {
+    if (!grp.hex.empty()) {
+      owner.insert(owner.end(), grp.hex.begin(), grp.hex.end());
+      continue;
+    }
+    for (const auto& [e, lf] : match_hex_faces(m.hexes, grp.quads)) {
+      if (e < 0)
+        throw InvalidMeshError(fmt::format("a quad of face group '{}' is not a face of any hex", grp.name));
+      owner.push_back(e);
+    }
+  }
+  return owner;
+}
+
 std::vector<Index> group_nodes(const FaceGroup& g) {
   std::vector<Index> v;
   v.reserve(g.quads.size() * 4);

@@ -118,6 +118,10 @@ std::vector<Vec2> planar_points(const std::vector<Vec3>& x, const std::vector<st
 std::vector<std::pair<Index, int>> match_hex_faces(const std::vector<Hex>& hexes,
                                                    const std::vector<Quad>& quads);
 
+/// The hex each quad of the face groups bounds, group after group (FaceGroup::hex, or matched when
+/// a group has none). \throw InvalidMeshError naming the group of a quad that bounds no hex
+std::vector<Index> face_group_owners(const HexMesh& m);
+
 /// Unique, sorted node indices of a face group.
 std::vector<Index> group_nodes(const FaceGroup& g);
 

@@ -1160,20 +1160,8 @@ void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   w.elements(blocks);
   // Element data covers every element with tags 1..n in file order (meshio insists on it): the
   // quads of the face groups carry the value of the hex they bound.
-  std::vector<Index> owner;
-  if (!arrays.empty() && o.msh_version == 41) {
-    for (const FaceGroup& grp : m.surfaces) {
-      if (!grp.hex.empty()) {
-        owner.insert(owner.end(), grp.hex.begin(), grp.hex.end());
-        continue;
-      }
-      for (const auto& [e, lf] : match_hex_faces(m.hexes, grp.quads)) {
-        if (e < 0)
-          throw InvalidMeshError(fmt::format("a quad of face group '{}' is not a face of any hex", grp.name));
-        owner.push_back(e);
-      }
-    }
-  }
+  const std::vector<Index> owner =
+      !arrays.empty() && o.msh_version == 41 ? face_group_owners(m) : std::vector<Index>{};
   // meshio 5.0 cannot read MSH 2.2 files with $ElementData (its 2.2 reader splits the data by a
   // wrong length), so 2.2 output carries none: use 4.1 for cell data (docs/FORMATS.md).
   for (const CellArray& a : o.msh_version == 22 ? std::vector<CellArray>{} : arrays) {

@@ -1,5 +1,5 @@
 // VTK legacy (.vtk: read ASCII and binary, versions 2-5.1; write ASCII) and VTK XML unstructured
-// grids (.vtu: write ASCII, read ASCII data arrays). docs/FORMATS.md.
+// grids (.vtu: write ASCII, read ASCII data arrays; hex face groups as quad cells). docs/FORMATS.md.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -47,6 +47,8 @@ struct VtkData {
   std::vector<VtkArray> cell_arrays;
   std::vector<std::string> block_names;  // VTU FieldData `block_names`
   std::int64_t block_names_line = 0;
+  std::optional<std::vector<std::string>> face_group_names;  // VTU FieldData `face_group_names`
+  std::int64_t face_group_names_line = 0;
   std::size_t n_cells() const { return offsets.size() - 1; }
 };
 
@@ -149,8 +151,58 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
     }
   }
   if (m.hexes.empty()) c.fail(0, "no hexahedra (VTK type 12) in the file");
+  // Face groups (VTU as rigidsweep writes them): quads whose `face_group` cell value indexes the
+  // FieldData `face_group_names`; without those names, quads are skipped and `face_group` is a field.
+  const VtkArray* groups = nullptr;
+  if (d.face_group_names) {
+    groups = find_array(d.cell_arrays, "face_group", d.n_cells());
+    if (!groups) {
+      c.fail(d.face_group_names_line,
+             fmt::format("face_group_names without a face_group cell array of {} values", d.n_cells()));
+    }
+    std::set<std::string> seen;
+    for (const std::string& n : *d.face_group_names) {
+      if (n.empty() || !seen.insert(n).second) {
+        c.fail(d.face_group_names_line,
+               fmt::format("face_group_names holds an empty or repeated name '{}'", n));
+      }
+      m.surfaces.push_back({n, {}, {}, {}});
+    }
+    std::vector<std::vector<std::size_t>> cells(m.surfaces.size());
+    for (std::size_t i = 0; i < d.n_cells(); ++i) {
+      const double g = groups->values[i];
+      if (g == -1) continue;
+      if (!(g >= 0 && g < static_cast<double>(m.surfaces.size()) && g == std::floor(g))) {
+        c.fail(d.cell_lines[i], fmt::format("cell {} has face_group {}, not -1 or a group 0..{}", i, g,
+                                            static_cast<std::int64_t>(m.surfaces.size()) - 1));
+      }
+      if (d.types[i] != kQuad || d.offsets[i + 1] - d.offsets[i] != 4) {
+        c.fail(d.cell_lines[i],
+               fmt::format("cell {} has face_group {} but is not a quad (VTK type 9 with 4 points)", i, g));
+      }
+      check_cell_nodes(c, d, i);
+      const std::int64_t* v = d.conn.data() + d.offsets[i];
+      FaceGroup& fg = m.surfaces[static_cast<std::size_t>(g)];
+      fg.quads.push_back({static_cast<Index>(v[0]), static_cast<Index>(v[1]), static_cast<Index>(v[2]),
+                          static_cast<Index>(v[3])});
+      cells[static_cast<std::size_t>(g)].push_back(i);
+    }
+    for (std::size_t k = 0; k < m.surfaces.size(); ++k) {
+      FaceGroup& fg = m.surfaces[k];
+      const auto sides = match_hex_faces(m.hexes, fg.quads);
+      for (std::size_t q = 0; q < sides.size(); ++q) {
+        if (sides[q].first < 0) {
+          c.fail(d.cell_lines[cells[k][q]],
+                 fmt::format("quad cell {} of face group '{}' is not a face of any hexahedron", cells[k][q],
+                             fg.name));
+        }
+        fg.hex.push_back(sides[q].first);
+        fg.local_face.push_back(sides[q].second);
+      }
+    }
+  }
   for (const VtkArray& a : d.cell_arrays) {
-    if (a.components != 1 || a.values.size() != d.n_cells()) continue;
+    if (a.components != 1 || a.values.size() != d.n_cells() || &a == groups) continue;
     std::vector<double> v;
     v.reserve(kept.size());
     for (std::size_t i : kept) v.push_back(a.values[i]);
@@ -672,7 +724,13 @@ public:
         const std::size_t close = c_.data().find("</DataArray", tag.end);
         if (close == std::string::npos) fail(tag, "DataArray is not closed");
         if (section == "FieldData") {
-          if (name == "block_names") field_block_names(tag, close);
+          if (name == "block_names") {
+            d_.block_names = field_names(tag, close, name);
+            d_.block_names_line = c_.line_at(tag.begin);
+          } else if (name == "face_group_names") {
+            d_.face_group_names = field_names(tag, close, name);
+            d_.face_group_names_line = c_.line_at(tag.begin);
+          }
         } else if (section == "Points") {
           if (comps != 3) fail(tag, "Points need 3 components");
           std::vector<double> v;
@@ -740,24 +798,26 @@ public:
 private:
   [[noreturn]] void fail(const XmlTag& t, const std::string& what) { c_.fail(c_.line_at(t.begin), what); }
 
-  /// The block names as rigidsweep writes them: the bytes of each name followed by a 0 (the layout
-  /// of VTK's String arrays, typed UInt8 because meshio cannot read String arrays).
-  void field_block_names(const XmlTag& tag, std::size_t close) {
+  /// A name list (block_names, face_group_names) as rigidsweep writes them: the bytes of each name
+  /// followed by a 0 (the layout of VTK's String arrays, typed UInt8 because meshio cannot read
+  /// String arrays).
+  std::vector<std::string> field_names(const XmlTag& tag, std::size_t close, const std::string& array) {
     std::vector<double> v;
-    numbers(tag.end, close, v, true, -1, "a byte of block_names", nullptr, 1);
-    d_.block_names.clear();
-    d_.block_names_line = c_.line_at(tag.begin);
+    numbers(tag.end, close, v, true, -1, fmt::format("a byte of {}", array), nullptr, 1);
+    std::vector<std::string> names;
     std::string name;
     for (double x : v) {
-      if (x < 0 || x > 255 || x != std::floor(x)) fail(tag, "block_names must hold bytes (0..255)");
+      if (x < 0 || x > 255 || x != std::floor(x))
+        fail(tag, fmt::format("{} must hold bytes (0..255)", array));
       if (x == 0) {
-        d_.block_names.push_back(std::move(name));
+        names.push_back(std::move(name));
         name.clear();
       } else {
         name += static_cast<char>(static_cast<unsigned char>(x));
       }
     }
-    if (!name.empty()) fail(tag, "block_names does not end with a 0 byte");
+    if (!name.empty()) fail(tag, fmt::format("{} does not end with a 0 byte", array));
+    return names;
   }
 
   static std::string attr(const XmlTag& t, const std::string& k) {
@@ -908,27 +968,37 @@ void legacy_points(Out& out, std::size_t n, const std::function<Vec3(std::size_t
   }
 }
 
-void vtu_begin(Out& out, std::size_t np, std::size_t nc, const std::vector<std::string>& block_names = {}) {
+/// A name list as a FieldData array: each name's bytes and a 0, as VTK stores String arrays; UInt8,
+/// which meshio reads (as field data) where it rejects String arrays. block_names and
+/// face_group_names use it.
+struct VtuNames {
+  std::string_view array;
+  const std::vector<std::string>* names;
+};
+
+void vtu_name_bytes(Out& out, const VtuNames& a) {
+  std::size_t bytes = 0;
+  for (const std::string& n : *a.names) bytes += n.size() + 1;
+  out.print("      <DataArray type=\"UInt8\" Name=\"{}\" NumberOfTuples=\"{}\" format=\"ascii\">\n", a.array,
+            bytes);
+  for (const std::string& n : *a.names) {
+    out.text("       ");
+    for (char ch : n) out.print(" {}", static_cast<unsigned>(static_cast<unsigned char>(ch)));
+    out.text(" 0\n");
+  }
+  out.text("      </DataArray>\n");
+}
+
+void vtu_begin(Out& out, std::size_t np, std::size_t nc, const std::vector<VtuNames>& field_data = {}) {
   out.text("<?xml version=\"1.0\"?>\n");
   out.text(
       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
       "header_type=\"UInt64\">\n");
   out.text("  <UnstructuredGrid>\n");
-  if (!block_names.empty()) {
-    // Each name's bytes and a 0, as VTK stores String arrays; UInt8, which meshio reads (as
-    // field data) where it rejects String arrays.
-    std::size_t bytes = 0;
-    for (const std::string& n : block_names) bytes += n.size() + 1;
-    out.print(
-        "    <FieldData>\n      <DataArray type=\"UInt8\" Name=\"block_names\" NumberOfTuples=\"{}\" "
-        "format=\"ascii\">\n",
-        bytes);
-    for (const std::string& n : block_names) {
-      out.text("       ");
-      for (char ch : n) out.print(" {}", static_cast<unsigned>(static_cast<unsigned char>(ch)));
-      out.text(" 0\n");
-    }
-    out.text("      </DataArray>\n    </FieldData>\n");
+  if (!field_data.empty()) {
+    out.text("    <FieldData>\n");
+    for (const VtuNames& a : field_data) vtu_name_bytes(out, a);
+    out.text("    </FieldData>\n");
   }
   out.print("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", np, nc);
 }
@@ -1128,27 +1198,61 @@ void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   check_options(o);
   check_hex_mesh(m);
   const std::vector<CellArray> arrays = cell_arrays(m);
+  // Face groups: their quads follow the hexes as VTK_QUAD cells, group after group; the cell
+  // arrays give a quad the value of the hex it bounds, `face_group` its group (-1 for hexes).
+  std::vector<std::string> group_names;
+  std::vector<Index> owner;
+  std::vector<Index> group_of;
+  if (!m.surfaces.empty()) {
+    if (std::any_of(arrays.begin(), arrays.end(), [](const CellArray& a) { return a.name == "face_group"; }))
+      throw InvalidInputError("a cell field is named 'face_group', the VTU array of the face groups");
+    for (const FaceGroup& g : m.surfaces) {
+      if (g.name.find('\0') != std::string::npos)
+        throw InvalidMeshError(fmt::format("face group name '{}' holds a NUL character", g.name));
+      group_names.push_back(g.name);
+      group_of.insert(group_of.end(), g.quads.size(), static_cast<Index>(group_names.size() - 1));
+    }
+    owner = face_group_owners(m);
+  }
+  const std::size_t nh = m.hexes.size();
+  const std::size_t nc = nh + owner.size();
+  std::vector<VtuNames> field_data;
+  if (!m.block_names.empty()) field_data.push_back({"block_names", &m.block_names});
+  if (!m.surfaces.empty()) field_data.push_back({"face_group_names", &group_names});
+  // Cell c < nh is hex c; the quads after them, in group order.
+  std::vector<const Quad*> quads;
+  for (const FaceGroup& g : m.surfaces) {
+    for (const Quad& q : g.quads) quads.push_back(&q);
+  }
+  auto hex_of = [&](std::size_t c) { return c < nh ? c : static_cast<std::size_t>(owner[c - nh]); };
   AtomicFile file(p);
   Out out(file.stream(), o.precision);
-  vtu_begin(out, m.nodes.size(), m.hexes.size(), m.block_names);
-  if (!arrays.empty()) {
+  vtu_begin(out, m.nodes.size(), nc, field_data);
+  if (!arrays.empty() || !m.surfaces.empty()) {
     out.text("      <CellData>\n");
     for (const CellArray& a : arrays) {
-      vtu_array(out, a.name, a.real ? "Float64" : "Int32", m.hexes.size(), [&](std::size_t i) {
+      vtu_array(out, a.name, a.real ? "Float64" : "Int32", nc, [&](std::size_t i) {
         if (a.real) {
-          out.real((*a.real)[i]);
+          out.real((*a.real)[hex_of(i)]);
         } else {
-          out.print("{}", (*a.integer)[i]);
+          out.print("{}", (*a.integer)[hex_of(i)]);
         }
       });
+    }
+    if (!m.surfaces.empty()) {
+      vtu_array(out, "face_group", "Int32", nc,
+                [&](std::size_t i) { out.print("{}", i < nh ? Index{-1} : group_of[i - nh]); });
     }
     out.text("      </CellData>\n");
   }
   vtu_points_cells(
-      out, m.nodes.size(), [&](std::size_t i) { return m.nodes[i]; }, m.hexes.size(),
-      [](std::size_t) { return 8; },
-      [&](std::size_t c, int k) { return std::int64_t{m.hexes[c][static_cast<std::size_t>(k)]}; },
-      [](std::size_t) { return kHexahedron; });
+      out, m.nodes.size(), [&](std::size_t i) { return m.nodes[i]; }, nc,
+      [nh](std::size_t c) { return c < nh ? 8 : 4; },
+      [&](std::size_t c, int k) {
+        return std::int64_t{c < nh ? m.hexes[c][static_cast<std::size_t>(k)]
+                                   : (*quads[c - nh])[static_cast<std::size_t>(k)]};
+      },
+      [nh](std::size_t c) { return c < nh ? kHexahedron : kQuad; });
   vtu_end(out);
   out.flush();
   file.commit();

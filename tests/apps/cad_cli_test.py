@@ -6,7 +6,8 @@ see CMakeLists.txt here: each case is the ctest entry apps.cad_cli_test.<case>).
 
 readback_<example>: the CLI sweeps examples/cad/<example>.step to .msh (and .vtu for some), and
 Gmsh's own reader and meshio read it back: counts, one physical surface per CAD face and three
-per volume with the right element counts, hexes per volume, no inverted hex (numpy, 8 corners).
+per volume with the right element counts, hexes per volume, no inverted hex (numpy, 8 corners);
+the .vtu's face groups (face_group_names, quads per face_group) are the .msh's physical surfaces.
 volume_groups_<assembly>: one physical volume per CAD volume, named by it (the writers' blocks).
 The bad-input cases check the exit code, that the message names the file, volume or face, and
 that nothing is left in the output folder. A build without the Gmsh module skips every case.
@@ -171,8 +172,21 @@ def readback(ctx, stem):
         check((hv == hexes).all(), f"{stem}.vtu: hexes differ from the .msh")
         layer = np.concatenate(mv.cell_data["layer"])
         check(int(layer.max()) == max(v["layers"] for v in vols) - 1, f"{stem}.vtu: layer data")
+        # The face groups: quads after the hexes, named by face_group_names as the .msh's physical surfaces.
+        raw = bytes(int(x) for x in mv.field_data.get("face_group_names", []))
+        vnames = [n.decode() for n in raw.split(b"\0")[:-1]]
+        check(sorted(vnames) == sorted(surfaces), f"{stem}.vtu: face_group_names {sorted(vnames)}, the .msh's "
+              f"physical surfaces {sorted(surfaces)}")
+        fg = [(c.type, g) for c, g in zip(mv.cells, mv.cell_data.get("face_group", []))]
+        per = {}
+        for t, g in fg:
+            check(t == "quad" or (g == -1).all(), f"{stem}.vtu: {t} cells with a face_group")
+            for k in (g if t == "quad" else []):
+                per[vnames[int(k)]] = per.get(vnames[int(k)], 0) + 1
+        check(per == {n: c for n, c in surfaces.items() if c},
+              f"{stem}.vtu: quads per face group {per}, the .msh's {surfaces}")
         if len(names) > 1:
-            b = np.concatenate(mv.cell_data["block"])
+            b = np.concatenate([x for c, x in zip(mv.cells, mv.cell_data["block"]) if c.type == "hexahedron"])
             check(sorted(set(b.tolist())) == list(range(len(names))), f"{stem}.vtu: block ids {set(b.tolist())}")
             for i, v in enumerate(cls["volumes"]):
                 n = next(r["hexes"] for r in vols if r["volume"] == v["volume"])

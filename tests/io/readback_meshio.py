@@ -9,6 +9,41 @@ import warnings
 SKIP = 77
 
 
+def vtu_group_names(m):
+    """The VTU field data face_group_names: each name's bytes and a 0."""
+    raw = bytes(int(b) for b in m.field_data.get("face_group_names", []))
+    return [n.decode() for n in raw.split(b"\0")[:-1]]
+
+
+def check_vtu_groups(name, m, surfaces):
+    """A rigidsweep VTU: hexahedra then quads (the face groups'), face_group -1 on the hexes and the
+    group's index (into face_group_names) on its quads, as many quads per group as written."""
+    import numpy as np
+
+    failures = []
+    types = [c.type for c in m.cells]
+    if set(types) != {"hexahedron", "quad"} or types.index("quad") < len(types) - types[::-1].index("hexahedron"):
+        failures.append(f"{name}: cell blocks {types}, expected hexahedra then quads")
+    if "face_group" not in m.cell_data:
+        return failures + [f"{name}: no face_group cell data"]
+    names = vtu_group_names(m)
+    if names != list(surfaces):
+        failures.append(f"{name}: face_group_names {names}, expected {list(surfaces)}")
+    per = {}
+    for c, g in zip(m.cells, m.cell_data["face_group"]):
+        g = np.asarray(g)
+        if c.type == "hexahedron" and (g != -1).any():
+            failures.append(f"{name}: hexahedra with a face_group other than -1")
+        if c.type == "quad":
+            for k in g:
+                per[int(k)] = per.get(int(k), 0) + 1
+    got = {names[k] if 0 <= k < len(names) else k: v for k, v in per.items()}
+    want = {k: v for k, v in surfaces.items() if v}
+    if got != want:
+        failures.append(f"{name}: quads per face group {got}, expected {want}")
+    return failures
+
+
 def check_blocks(meshio, folder, bx, have_netcdf):
     """The blocks samples: two named blocks interleaved in hex order, an internal interface group."""
     import numpy as np
@@ -61,7 +96,7 @@ def check_blocks(meshio, folder, bx, have_netcdf):
                     n = sum(len(a) for a in m.cell_data.get(field, []))
                     check(f"{name} cell data {field} entries", n, bx["hexes"] + sum(bx["surfaces"].values()))
         elif name.endswith(".vtu") or name.endswith(".vtk"):
-            blk = np.concatenate(m.cell_data["block"])
+            blk = np.concatenate([b for c, b in zip(m.cells, m.cell_data["block"]) if c.type == "hexahedron"])
             check(f"{name} hexes per block id", {int(b): int((blk == b).sum()) for b in np.unique(blk)},
                   {v["id"]: len(v["hexes"]) for v in names.values()})
             want_order = [hex_block[h + 1] for h in range(bx["hexes"])]
@@ -69,6 +104,14 @@ def check_blocks(meshio, folder, bx, have_netcdf):
             if name.endswith(".vtu"):
                 raw = bytes(int(b) for b in m.field_data.get("block_names", []))
                 check(f"{name} field data block_names", raw.split(b"\0")[:-1], [n.encode() for n in by_id])
+                failures.extend(check_vtu_groups(name, m, bx["surfaces"]))
+                # the interface group's quads carry the block of the (rod) hex they bound
+                names_vtu = vtu_group_names(m)
+                fg = np.concatenate([g for c, g in zip(m.cells, m.cell_data["face_group"]) if c.type == "quad"])
+                qb = np.concatenate([b for c, b in zip(m.cells, m.cell_data["block"]) if c.type == "quad"])
+                iface = [k for k, n in enumerate(names_vtu) if n == "rod_tube"]
+                check(f"{name} block of the rod_tube quads", sorted({int(b) for b in qb[fg == iface[0]]}) if iface else None,
+                      [names["rod"]["id"]])
         elif name.endswith(".inp"):
             sets = {k: sorted(int(i) + 1 for a in v for i in a) for k, v in m.cell_sets.items()}
             for n, v in names.items():
@@ -168,9 +211,13 @@ def main(folder):
                 vols = {int(t) for block, arr in zip(m.cells, geo) if block.type == "hexahedron" for t in arr}
                 check(f"{name} elementary volumes (blocks)", len(vols), hx["blocks"])
         elif name.endswith(".vtu") or name.endswith(".vtk"):
-            check(f"{name} cell data", sorted(m.cell_data), sorted(hx["cell_data"]))
+            vtu = name.endswith(".vtu")
+            # VTU adds the face groups: their quads after the hexes, with a face_group cell array
+            check(f"{name} cell data", sorted(m.cell_data), sorted(hx["cell_data"] + (["face_group"] if vtu else [])))
             layer = m.cell_data["layer"][0]
             check(f"{name} layers", int(layer.max()) + 1, 5)
+            if vtu:
+                failures.extend(check_vtu_groups(name, m, hx["surfaces"]))
         elif name.endswith(".inp"):
             want_ns = dict(hx["group_nodes"])
             want_ns.update(hx["node_sets"])

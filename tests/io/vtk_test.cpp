@@ -32,7 +32,7 @@ TEST_P(VtkPlanar, HexRoundTripKeepsCellData) {
   write_hex_mesh(p, m);
   const HexMesh back = read_hex_mesh(p);
   HexMesh expected = m;
-  expected.surfaces.clear();  // VTK files carry no face groups
+  if (GetParam() == "vtk") expected.surfaces.clear();  // legacy VTK carries no face groups, VTU does
   expected.node_sets.clear();
   expect_hex_equal(expected, back, true);
 }
@@ -50,7 +50,80 @@ TEST(Vtk, WritesHexAsType12WithCellData) {
   write_hex_mesh(d / "h.vtu", m);
   const std::string u = read_file(d / "h.vtu");
   EXPECT_NE(u.find("Name=\"block\""), std::string::npos);
-  EXPECT_NE(u.find("NumberOfCells=\"2\""), std::string::npos);
+  std::size_t quads = 0;
+  for (const FaceGroup& g : m.surfaces) quads += g.quads.size();
+  EXPECT_NE(u.find(fmt::format("NumberOfCells=\"{}\"", 2 + quads)), std::string::npos)
+      << "the hexes, then the face groups' quads";
+  HexMesh plain = m;
+  plain.surfaces.clear();
+  write_hex_mesh(d / "plain.vtu", plain);
+  const std::string v = read_file(d / "plain.vtu");
+  EXPECT_NE(v.find("NumberOfCells=\"2\""), std::string::npos);
+  EXPECT_EQ(v.find("face_group"), std::string::npos) << "no groups, no face_group arrays";
+}
+
+/// two_block_box without its target group: source, side and the rod/tube interface group.
+HexMesh three_group_box() {
+  HexMesh m = two_block_box(4, 3, 2);
+  m.surfaces.erase(m.surfaces.begin() + 1);
+  m.node_sets.clear();
+  return m;
+}
+
+TEST(VtuFaceGroups, QuadCellsAfterTheHexesReadBackAsTheSameGroups) {
+  const fs::path d = temp_dir("vtu_groups");
+  const HexMesh m = three_group_box();
+  ASSERT_EQ(m.surfaces.size(), 3u);
+  ASSERT_EQ(m.surfaces[2].name, "rod_tube");
+  write_hex_mesh(d / "m.vtu", m);
+  const std::string t = read_file(d / "m.vtu");
+  std::size_t quads = 0;
+  for (const FaceGroup& g : m.surfaces) quads += g.quads.size();
+  EXPECT_NE(t.find(fmt::format("NumberOfCells=\"{}\"", m.hexes.size() + quads)), std::string::npos);
+  EXPECT_NE(t.find("Name=\"face_group_names\""), std::string::npos);
+  EXPECT_NE(t.find("Name=\"face_group\""), std::string::npos);
+  EXPECT_NE(t.find(" 114 111 100 95 116 117 98 101 0\n"), std::string::npos) << "'rod_tube' and its 0 byte";
+  const HexMesh back = read_hex_mesh(d / "m.vtu");
+  expect_hex_equal(m, back, false);  // names, quads, hexes and local faces, the interface's by its rod hex
+  EXPECT_EQ(back.block_names, m.block_names);
+  // Without the names, the quads are skipped as before face groups and face_group is a cell field.
+  std::string unnamed = t;
+  const std::size_t a = unnamed.find("      <DataArray type=\"UInt8\" Name=\"face_group_names\"");
+  const std::size_t b = unnamed.find("</DataArray>\n", a) + 13;
+  unnamed.erase(a, b - a);
+  write_file(d / "unnamed.vtu", unnamed);
+  const HexMesh u = read_hex_mesh(d / "unnamed.vtu");
+  EXPECT_TRUE(u.surfaces.empty());
+  EXPECT_EQ(u.hexes, m.hexes);
+  ASSERT_EQ(u.cell_fields.size(), m.cell_fields.size() + 1);
+  EXPECT_EQ(u.cell_fields.back().name, "face_group");
+  EXPECT_EQ(u.cell_fields.back().values, std::vector<double>(m.hexes.size(), -1.0));
+}
+
+TEST(VtuFaceGroups, BadGroupsAreParseErrors) {
+  const fs::path d = temp_dir("vtu_groups_bad");
+  HexMesh m = hex_box(1, 1, 1);
+  m.node_sets.clear();
+  m.surfaces.resize(1);  // "source": one quad, cell 1
+  write_hex_mesh(d / "m.vtu", m);
+  const std::string t = read_file(d / "m.vtu");
+  auto bad = [&](const std::string& from, const std::string& to, const std::string& needle) {
+    std::string s = t;
+    const std::size_t at = s.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    s.replace(at, from.size(), to);
+    write_file(d / "bad.vtu", s);
+    expect_parse_error_on_some_line([&] { (void)read_hex_mesh(d / "bad.vtu"); }, needle);
+  };
+  const std::string groups = "Name=\"face_group\" format=\"ascii\">\n          -1 0\n";
+  ASSERT_NE(t.find(groups), std::string::npos) << t;
+  bad(groups, "Name=\"face_group\" format=\"ascii\">\n          -1 3\n", "not -1 or a group 0..0");
+  bad(groups, "Name=\"face_group\" format=\"ascii\">\n          0 0\n", "is not a quad");
+  bad(groups, "Name=\"face_group\" format=\"ascii\">\n          -1 0.5\n", "not -1 or a group");
+  bad(groups, "Name=\"face_grup\" format=\"ascii\">\n          -1 0\n", "without a face_group cell array");
+  bad(" 115 111 117 114 99 101 0\n", " 0\n", "empty or repeated name");
+  // the quad 0 1 2 3 (the bottom of the hex) turned into one that is no face of it
+  bad("\n          0 2 3 1\n", "\n          0 2 7 1\n", "not a face of any hexahedron");
 }
 
 constexpr bool kLittle = std::endian::native == std::endian::little;
