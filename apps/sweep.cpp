@@ -172,6 +172,7 @@ std::pair<QualityReport, double> check_and_write(const SweepArgs& a, const HexMe
   return {std::move(quality), write_clock.seconds()};
 }
 
+#ifdef RIGIDSWEEP_HAVE_GMSH
 /// The faces of a volume for the summary: "12" or "12 ('top')" when the face has a name of its own.
 std::string face_text(const CadTopology& topo, int f) {
   const CadFace& face = topo.faces.at(f);
@@ -203,6 +204,7 @@ void print_classification(const CadClassification& cls) {
                c.candidates > 1 ? fmt::format(" ({} possible pairs)", c.candidates) : "");
   }
 }
+#endif
 
 void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec_path, bool from_json) {
   const Stopwatch read_clock;
