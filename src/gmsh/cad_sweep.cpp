@@ -113,6 +113,13 @@ Fit fit_rotation(const std::vector<Vec2>& x, const std::vector<Vec2>& y) {
   return f;
 }
 
+/// Room for n more elements, growing geometrically (an exact reserve per volume would copy the
+/// whole array once per volume of an assembly).
+template <class T>
+void reserve_more(std::vector<T>& v, std::size_t n) {
+  if (v.size() + n > v.capacity()) v.reserve(std::max(v.size() + n, 2 * v.capacity()));
+}
+
 /// Mean length of the side runs of each band of linking faces.
 std::vector<double> band_lengths(const CadTopology& topo, const CadVolumeClass& c) {
   std::vector<double> total, count;
@@ -716,7 +723,7 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   // ---- interior layers: the linear blend, corrected by the rings' offset (affine part exact,
   // the rest spread by a Laplace solve over the source mesh) ----
   std::vector<std::vector<Index>> layer_ids(sz(L + 1), std::vector<Index>(sz(nl), -1));
-  nodes_.x.reserve(nodes_.x.size() + inner.size() * sz(L));
+  reserve_more(nodes_.x, inner.size() * sz(L));
   for (Index k = 0; k < nl; ++k) {
     layer_ids[0][sz(k)] = src.nodes[sz(k)];
     layer_ids[sz(L)][sz(k)] = tgt.nodes[sz(k)];
@@ -881,7 +888,7 @@ void CadSweeper::sweep_volume(std::size_t vi) {
       }
     }
   }
-  mesh.hexes.reserve(mesh.hexes.size() + quads.size() * sz(L));
+  reserve_more(mesh.hexes, quads.size() * sz(L));
   std::size_t band = 0;
   for (Index j = 0; j < L; ++j) {
     while (band + 1 < n_bands && band_start[band + 1] <= j) ++band;

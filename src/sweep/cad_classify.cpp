@@ -78,8 +78,34 @@ std::set<int> bottom_curves(const CadTopology& topo, int face, int source) {
 
 namespace {
 
-bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, int target,
-                std::vector<LinkingFace>& linking, std::string& reason) {
+/// A volume's faces around each curve, and each face's position in the volume: built once per
+/// volume, so that trying every pair of faces stays cheap on a cap with hundreds of holes.
+struct CurveFaces {
+  std::map<int, std::vector<int>> around;
+  std::map<int, std::size_t> position;
+};
+
+CurveFaces curve_faces(const CadTopology& topo, const CadVolume& volume) {
+  CurveFaces out;
+  for (std::size_t k = 0; k < volume.faces.size(); ++k) {
+    const int h = volume.faces[k];
+    out.position[h] = k;
+    for (const CadLoop& l : face_of(topo, h).loops)
+      for (const CadLoopCurve& c : l) {
+        std::vector<int>& v = out.around[c.curve];
+        if (v.empty() || v.back() != h) v.push_back(h);
+      }
+  }
+  return out;
+}
+
+bool check_pair(const CadTopology& topo, const CadVolume& volume, const CurveFaces& index, int source,
+                int target, std::vector<LinkingFace>& linking, std::string& reason) {
+  for (int f : {source, target})
+    if (!index.position.count(f)) {
+      reason = fmt::format("face {} is not a face of volume {} ('{}')", f, volume.tag, volume.name);
+      return false;
+    }
   if (source == target) {
     reason = fmt::format("the source and target are the same face ({})", face_label(topo, source));
     return false;
@@ -94,9 +120,12 @@ bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, in
   // Band by band from the source: the faces that start on the current front (the source's curves,
   // then the tops of the band before) run to the target, or to a new front that the next band
   // starts on (a pipe along a line, an arc and a line has three bands of side faces).
-  std::set<int> front = cs, remaining;
-  for (int h : volume.faces)
-    if (h != source && h != target) remaining.insert(h);
+  std::set<int> front = cs;
+  // The faces not yet placed in a band (flags by position in the volume).
+  std::vector<char> remaining(volume.faces.size(), 1);
+  std::size_t n_remaining = volume.faces.size() - 2;
+  remaining[index.position.at(source)] = remaining[index.position.at(target)] = 0;
+  const auto is_remaining = [&](int h) { return remaining[index.position.at(h)] != 0; };
   const auto pattern_of = [](const std::vector<std::pair<Side, CadLoop>>& runs) {
     std::string pattern;
     for (const auto& r : runs)
@@ -109,16 +138,12 @@ bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, in
   for (int band = 0;; ++band) {
     const std::string below = band == 0 ? fmt::format("the source ({})", face_label(topo, source))
                                         : fmt::format("the faces of band {}", band - 1);
-    std::vector<int> in_band;
-    for (int h : remaining) {
-      for (const CadLoop& l : face_of(topo, h).loops)
-        for (const CadLoopCurve& c : l)
-          if (front.count(c.curve)) {
-            in_band.push_back(h);
-            goto next_face;
-          }
-    next_face:;
-    }
+    std::set<int> band_faces;  // the remaining faces on the front's curves
+    for (int c : front)
+      if (auto it = index.around.find(c); it != index.around.end())
+        for (int h : it->second)
+          if (is_remaining(h)) band_faces.insert(h);
+    const std::vector<int> in_band(band_faces.begin(), band_faces.end());
     if (in_band.empty()) {
       if (band == 0) {
         reason = fmt::format("no face starts on the source ({})", face_label(topo, source));
@@ -135,7 +160,8 @@ bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, in
     std::set<int> next_front;
     std::vector<int> at_target, short_of_target;
     for (int h : in_band) {
-      remaining.erase(h);
+      remaining[index.position.at(h)] = 0;
+      --n_remaining;
       const CadFace& f = face_of(topo, h);
       if (f.loops.size() != 1) {
         reason = fmt::format(
@@ -226,10 +252,10 @@ bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, in
     }
     front = std::move(next_front);
   }
-  if (!remaining.empty()) {
-    reason =
-        fmt::format("{} lies neither on the source ({}), nor on the target ({}), nor between them",
-                    face_label(topo, *remaining.begin()), face_label(topo, source), face_label(topo, target));
+  if (n_remaining > 0) {
+    const int left = *std::find_if(volume.faces.begin(), volume.faces.end(), is_remaining);
+    reason = fmt::format("{} lies neither on the source ({}), nor on the target ({}), nor between them",
+                         face_label(topo, left), face_label(topo, source), face_label(topo, target));
     return false;
   }
   return true;
@@ -240,7 +266,7 @@ bool check_pair(const CadTopology& topo, const CadVolume& volume, int source, in
 bool check_sweep_pair(const CadTopology& topo, const CadVolume& volume, int source, int target,
                       std::vector<LinkingFace>& linking, std::string& reason) {
   linking.clear();
-  if (check_pair(topo, volume, source, target, linking, reason)) return true;
+  if (check_pair(topo, volume, curve_faces(topo, volume), source, target, linking, reason)) return true;
   linking.clear();
   return false;
 }
@@ -282,6 +308,7 @@ std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,
       c.chosen_by_user = fixed_source[i] != 0 || fixed_target[i] != 0;
     }
     std::string first_reason;
+    const CurveFaces around = curve_faces(topo, v);
     for (std::size_t x = 0; x < v.faces.size(); ++x)
       for (std::size_t y = x + 1; y < v.faces.size(); ++y) {
         const int a = v.faces[x], b = v.faces[y];
@@ -291,7 +318,7 @@ std::vector<CadVolumeClass> classify_volumes(const CadTopology& topo,
         if (fixed_source[i] && fixed_source[i] == fixed_target[i]) continue;
         Candidate cand{std::min(a, b), std::max(a, b), {}};
         std::string reason;
-        if (check_sweep_pair(topo, v, cand.a, cand.b, cand.linking, reason))
+        if (check_pair(topo, v, around, cand.a, cand.b, cand.linking, reason))
           cands[i].push_back(std::move(cand));
         else if (first_reason.empty() || fixed_source[i] || fixed_target[i] ||
                  (first_reason.find("share curve") != std::string::npos &&
