@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <gmsh.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <Eigen/SparseCholesky>
@@ -756,24 +757,33 @@ void CadSweeper::sweep_volume(std::size_t vi) {
     if (ldlt.info() != Eigen::Success)
       throw NoValidResultError(
           fmt::format("volume '{}': the layer blend's Laplace system is singular", c.name));
-    // Affine fit of the boundary offset over the flat source coordinates.
-    Eigen::MatrixXd P(static_cast<Index>(boundary.size()), 3);
-    for (std::size_t b = 0; b < boundary.size(); ++b)
-      P.row(static_cast<Index>(b)) << flat.points[sz(boundary[b])].x(), flat.points[sz(boundary[b])].y(), 1.0;
-    const auto Pqr = P.colPivHouseholderQr();
+    // Affine fit of the boundary offset over the flat source coordinates, by the 3 x 3 normal
+    // equations in fixed-size types. (A dynamic-size Eigen decomposition here would be the same
+    // template instance that libgmsh uses internally, and the dynamic linker lets Gmsh call ours:
+    // under AddressSanitizer that mixes two builds' allocators.)
+    Eigen::Matrix3d PtP = Eigen::Matrix3d::Zero();
+    for (Index k : boundary) {
+      const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
+      PtP += p * p.transpose();
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> Pfit(PtP);
     for (Index j = 1; j < L; ++j) {
       const double t = static_cast<double>(j) / L;
-      Eigen::MatrixXd D(static_cast<Index>(boundary.size()), 3);
+      std::vector<Eigen::RowVector3d> D(boundary.size());
+      Eigen::Matrix3d PtD = Eigen::Matrix3d::Zero();
       for (std::size_t b = 0; b < boundary.size(); ++b) {
         const Index k = boundary[b];
         const Vec3 blend = (1.0 - t) * nodes_.x[sz(src.nodes[sz(k)])] + t * nodes_.x[sz(tgt.nodes[sz(k)])];
-        D.row(static_cast<Index>(b)) = (nodes_.x[sz(ring_node(k, j))] - blend).transpose();
+        D[b] = (nodes_.x[sz(ring_node(k, j))] - blend).transpose();
+        const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
+        PtD += p * D[b];
       }
-      const Eigen::MatrixXd C = Pqr.solve(D);  // 3 x 3: offset ≈ [x y 1]·C
+      const Eigen::Matrix3d C = Pfit.solve(PtD);  // offset ≈ [x y 1]·C
       std::vector<double> resid_b(sz(nl) * 3, 0.0);
       for (std::size_t b = 0; b < boundary.size(); ++b) {
         const Index k = boundary[b];
-        const Eigen::RowVector3d r = D.row(static_cast<Index>(b)) - P.row(static_cast<Index>(b)) * C;
+        const Eigen::RowVector3d r =
+            D[b] - Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
         for (int d = 0; d < 3; ++d) resid_b[sz(k) * 3 + sz(d)] = r[d];
       }
       Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Index>(inner.size()), 3);
