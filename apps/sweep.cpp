@@ -41,6 +41,8 @@ struct SweepArgs {
   bool quiet = false;
   double size = 0.0;
   bool dry_run = false;
+  bool no_optimize = false;
+  bool no_slide = false;
 };
 
 bool given_size(const CLI::App& sub) {
@@ -83,9 +85,32 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
   fmt::print("  corners       {}\n", r.correspondence.corners.empty()
                                          ? std::string("none")
                                          : fmt::format("{} matched", r.correspondence.corners.size()));
-  for (const CornerReport& c : r.correspondence.corners)
-    fmt::print("    loop {}: {} [{}]\n", c.loop, c.note, to_string(c.how));
+  for (std::size_t i = 0; i < r.correspondence.corners.size(); ++i) {
+    const CornerReport& c = r.correspondence.corners[i];
+    std::string bound;
+    if (c.target_vertex >= 0 && i < r.corner_quality.size()) {
+      const CornerQuality& cq = r.corner_quality[i];
+      bound = fmt::format("; k {}, θ/k {:.1f}°, ceiling {:.3f}, reached {:.3f}", cq.k, cq.theta_over_k_deg,
+                          cq.ceiling, cq.achieved);
+    }
+    fmt::print("    loop {}: {} [{}]{}\n", c.loop, c.note, to_string(c.how), bound);
+  }
   fmt::print("  projection    {}\n", stage_line(r.projection));
+  if (r.projection.shape_ran) {
+    const ShapeResult& h = r.projection.shape;
+    fmt::print(
+        "  shape         min planar SJ {:.4f} -> {:.4f}, mean {:.4f} -> {:.4f}, {} passes, {} moves{}, "
+        "{:.3f} s\n",
+        h.min_sj_before, h.min_sj_after, h.mean_sj_before, h.mean_sj_after, h.passes, h.moves,
+        r.projection.shape_slide ? fmt::format(", {} boundary nodes sliding", h.sliding_vertices)
+                                 : std::string(", boundary fixed"),
+        h.seconds);
+  }
+  if (r.hexes.done)
+    fmt::print(
+        "  ceiling       corners allow {:.3f}, source face {:.3f}: bound {:.3f}, hexes reach {:.3f}{}\n",
+        r.ceiling.worst_corner_ceiling, r.ceiling.source_min_sj, r.ceiling.bound, r.ceiling.min_hex_sj,
+        r.ceiling.within ? "" : " (" + r.ceiling.reason + ")");
   Index layer_inverted = 0, layer_untangled = 0;
   for (const LayerReport& l : r.layers) {
     layer_inverted += l.stage.inverted_before;
@@ -215,6 +240,8 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     spec.file = a.spec;
   auto given = [&](const char* name) { return sub.count(name) > 0; };
   if (given("--projection")) spec.projection = parse_projection_method(a.projection);
+  if (a.no_optimize) spec.shape.optimize = false;
+  if (a.no_slide) spec.shape.options.slide_boundary = false;
   if (given("--layers")) {
     if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
     spec.layers = a.layers;
@@ -340,6 +367,8 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   auto given = [&](const char* name) { return sub.count(name) > 0; };
   if (given("--projection")) spec.projection = parse_projection_method(a.projection);
   if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
+  if (a.no_optimize) spec.shape.optimize = false;
+  if (a.no_slide) spec.shape.options.slide_boundary = false;
   if (given("--layers")) {
     if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
     spec.path.layers = a.layers;
@@ -423,6 +452,15 @@ void add_sweep_command(CLI::App& app) {
                   "CAD sweep: element size (default: the model's bounding-box diagonal / 30)")
       ->group(group);
   sub->add_option("--twist", args->twist_deg, "Twist of the section along the path, degrees")->group(group);
+  sub->add_flag(
+         "--no-optimize", args->no_optimize,
+         "Skip the shape optimisation after the projection (the spec's \"shape\": {\"optimize\": false})")
+      ->group(group);
+  sub->add_flag(
+         "--no-slide", args->no_slide,
+         "Keep the end face's boundary nodes where the correspondence put them instead of letting them "
+         "slide along the target outline (\"shape\": {\"slide_boundary\": false})")
+      ->group(group);
   const auto out_group = "Output";
   sub->add_option("--msh-version", args->msh_version, "MSH version of .msh output: 41 or 22")
       ->capture_default_str()

@@ -230,7 +230,7 @@ void parse_untangle(const JsonReader& r, const Json& v, const std::string& p, Un
   r.expect_object(
       v, p,
       {"local_first", "local_passes", "global", "polish", "region_rings", "lambda", "reference", "max_outer",
-       "max_inner", "outer_tolerance", "inner_tolerance", "epsilon_floor", "max_seconds"});
+       "max_inner", "outer_tolerance", "inner_tolerance", "epsilon_floor", "max_seconds", "shape_optimize"});
   for (const auto& [key, value] : v.items()) {
     const std::string k = child_pointer(p, key);
     if (key == "local_first")
@@ -259,9 +259,33 @@ void parse_untangle(const JsonReader& r, const Json& v, const std::string& p, Un
       o.epsilon_floor = r.get_double(value, k);
     else if (key == "max_seconds")
       o.max_seconds = r.get_double(value, k);
+    else if (key == "shape_optimize")
+      o.shape_optimize = r.get_bool(value, k);
   }
   try {
     check_options(o);
+  } catch (const InvalidInputError& e) {
+    r.fail(p, e.what());
+  }
+}
+
+void parse_shape(const JsonReader& r, const Json& v, const std::string& p, ShapeSpec& o) {
+  r.expect_object(v, p, {"optimize", "slide_boundary", "max_passes", "min_edge_ratio", "max_seconds"});
+  for (const auto& [key, value] : v.items()) {
+    const std::string k = child_pointer(p, key);
+    if (key == "optimize")
+      o.optimize = r.get_bool(value, k);
+    else if (key == "slide_boundary")
+      o.options.slide_boundary = r.get_bool(value, k);
+    else if (key == "max_passes")
+      o.options.max_passes = get_int(r, value, k, 0);
+    else if (key == "min_edge_ratio")
+      o.options.min_edge_ratio = r.get_double(value, k);
+    else if (key == "max_seconds")
+      o.options.max_seconds = r.get_double(value, k);
+  }
+  try {
+    check_options(o.options);
   } catch (const InvalidInputError& e) {
     r.fail(p, e.what());
   }
@@ -314,6 +338,24 @@ OJson stage_json(const StageReport& s) {
   j["max_boundary_error"] = number(s.max_boundary_error);
   j["seconds"] = number(s.seconds);
   j["untangle_seconds"] = number(s.untangle_seconds);
+  if (s.shape_ran) {
+    const ShapeResult& h = s.shape;
+    j["shape"] = {{"ran", true},
+                  {"slide_boundary", s.shape_slide},
+                  {"min_sj_before", number(h.min_sj_before)},
+                  {"mean_sj_before", number(h.mean_sj_before)},
+                  {"min_sj_after", number(h.min_sj_after)},
+                  {"mean_sj_after", number(h.mean_sj_after)},
+                  {"worst_element", h.worst_element},
+                  {"passes", h.passes},
+                  {"moves", h.moves},
+                  {"optimised_vertices", h.optimised_vertices},
+                  {"sliding_vertices", h.sliding_vertices},
+                  {"min_edge_ratio", number(h.min_edge_ratio)},
+                  {"max_outline_distance", number(h.max_curve_distance)},
+                  {"time_limit", h.time_limit},
+                  {"seconds", number(h.seconds)}};
+  }
   return j;
 }
 
@@ -326,7 +368,7 @@ SweepSpec parse_sweep_spec(std::string_view json_text, const std::string& file_n
   const Json& root = doc.root;
   r.expect_object(root, "",
                   {"description", "source", "target", "path", "projection", "layers_method", "correspondence",
-                   "deform", "untangle"});
+                   "deform", "untangle", "shape"});
   for (const char* k : {"source", "target", "path"})
     if (!root.contains(k)) r.fail("", fmt::format("missing key \"{}\"", k));
   SweepSpec s;
@@ -342,6 +384,7 @@ SweepSpec parse_sweep_spec(std::string_view json_text, const std::string& file_n
     parse_correspondence(r, root["correspondence"], "/correspondence", s.correspondence);
   if (root.contains("deform")) config_detail::apply_deform_options(r, root["deform"], "/deform", s.deform);
   if (root.contains("untangle")) parse_untangle(r, root["untangle"], "/untangle", s.untangle);
+  if (root.contains("shape")) parse_shape(r, root["shape"], "/shape", s.shape);
 
   with_location(doc, "", [&] { check_spec(s); });
   with_location(doc, "/path", [&] {
@@ -378,7 +421,10 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
        res.mesh.n_hexes() > 0 && res.source.n_faces() > 0 ? res.mesh.n_hexes() / res.source.n_faces() : 0},
       {"twist_deg", number(spec.path.twist_deg)}};
   OJson corners = OJson::array();
-  for (const CornerReport& c : res.correspondence.corners) {
+  for (std::size_t ci = 0; ci < res.correspondence.corners.size(); ++ci) {
+    const CornerReport& c = res.correspondence.corners[ci];
+    const CornerQuality cq = ci < res.corner_quality.size() ? res.corner_quality[ci] : CornerQuality{};
+    const bool matched = c.target_vertex >= 0;
     corners.push_back(
         {{"loop", c.loop},
          {"how", std::string(to_string(c.how))},
@@ -389,9 +435,23 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
          {"source_elements", c.source_elements},
          {"source_angle_deg", number(c.source_angle_deg)},
          {"source_is_corner", c.source_is_corner},
+         {"k", cq.k},
+         {"theta_over_k_deg", matched ? number(cq.theta_over_k_deg) : OJson(nullptr)},
+         {"ceiling", matched ? number(cq.ceiling) : OJson(nullptr)},
+         {"achieved_sj", number(cq.achieved)},
          {"note", c.note}});
   }
   j["corners"] = std::move(corners);
+  const QualityCeiling& qc = res.ceiling;
+  j["ceiling"] = {{"worst_corner_ceiling", number(qc.worst_corner_ceiling)},
+                  {"worst_corner", qc.worst_corner >= 0 ? OJson(qc.worst_corner) : OJson(nullptr)},
+                  {"source_min_sj", number(qc.source_min_sj)},
+                  {"end_face_min_sj", number(qc.end_face_min_sj)},
+                  {"bound", number(qc.bound)},
+                  {"min_planar_sj", number(std::min(qc.source_min_sj, qc.end_face_min_sj))},
+                  {"min_hex_sj", number(qc.min_hex_sj)},
+                  {"within", qc.within},
+                  {"reason", qc.reason}};
   j["projection"] = stage_json(res.projection);
   OJson tried = OJson::array();
   for (LayersMethod m : res.layers_tried) tried.push_back(std::string(to_string(m)));
@@ -496,7 +556,7 @@ CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string&
   const Json& root = doc.root;
   r.expect_object(root, "",
                   {"description", "geometry", "size", "layers", "volumes", "projection", "layers_method",
-                   "deform", "untangle"});
+                   "deform", "untangle", "shape"});
   if (!root.contains("geometry")) r.fail("", "missing key \"geometry\"");
   CadSweepSpec s;
   if (root.contains("description")) (void)r.get_string(root["description"], "/description");
@@ -532,6 +592,7 @@ CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string&
     s.layers_method = get_enum(r, root["layers_method"], "/layers_method", parse_layers_method);
   if (root.contains("deform")) config_detail::apply_deform_options(r, root["deform"], "/deform", s.deform);
   if (root.contains("untangle")) parse_untangle(r, root["untangle"], "/untangle", s.untangle);
+  if (root.contains("shape")) parse_shape(r, root["shape"], "/shape", s.shape);
   with_location(doc, "", [&] { check_cad_spec(s); });
   return s;
 }

@@ -210,6 +210,8 @@ void check_options(const UntangleOptions& o) {
   if (!(o.epsilon_floor > 0.0) || !std::isfinite(o.epsilon_floor))
     bad(fmt::format("epsilon_floor must be > 0 (got {})", o.epsilon_floor));
   if (std::isnan(o.max_seconds)) bad("max_seconds is NaN");
+  if (o.shape_rings < 0) bad(fmt::format("shape_rings must be >= 0 (got {})", o.shape_rings));
+  check_options(o.shape);
 }
 
 namespace untangling {
@@ -230,10 +232,14 @@ UntangleResult& finish(UntangleResult& res, const PolyMesh2& mesh, std::span<con
 
 std::string summary(const PolyMesh2& mesh, const UntangleResult& res) {
   return fmt::format(
-      "{} of {} elements were inverted; local pass: {} moves; global pass: {} region(s), {} outer "
-      "and {} Newton iterations",
-      res.inverted_before, mesh.n_faces(), res.local_moves, res.regions, res.iterations,
-      res.newton_iterations);
+             "{} of {} elements were inverted; local pass: {} moves; global pass: {} region(s), {} outer "
+             "and {} Newton iterations",
+             res.inverted_before, mesh.n_faces(), res.local_moves, res.regions, res.iterations,
+             res.newton_iterations) +
+         (res.shape_ran
+              ? fmt::format("; shape optimisation of {} vertices: min planar SJ {:.3f} -> {:.3f}",
+                            res.shape.optimised_vertices, res.shape.min_sj_before, res.shape.min_sj_after)
+              : std::string());
 }
 
 /// After the local pass made everything valid: optimise the energy around the moved vertices
@@ -302,6 +308,37 @@ UntangleStatus global_pass(const PolyMesh2& mesh, const MeshTopology& topo, std:
   return status;
 }
 
+/// After success: the max-min shape optimisation on the free vertices near what changed.
+void finish_shape(const PolyMesh2& mesh, const MeshTopology& topo, std::vector<Vec2>& x,
+                  const std::vector<Vec2>& x_in, const std::vector<Index>& was_invalid,
+                  std::span<const Index> fixed_ids, const std::vector<char>& fixed,
+                  const UntangleOptions& opt, UntangleResult& res) {
+  const Index n = mesh.n_vertices();
+  std::vector<char> in(sz(n), 0);
+  std::vector<Index> front;
+  auto add = [&](Index v) {
+    if (!in[sz(v)]) in[sz(v)] = 1, front.push_back(v);
+  };
+  for (Index v = 0; v < n; ++v)
+    if (x[sz(v)] != x_in[sz(v)]) add(v);
+  for (Index fi : was_invalid) {
+    const Face& f = mesh.faces[sz(fi)];
+    for (int k = 0; k < f.size(); ++k) add(f[k]);
+  }
+  for (int r = 0; r < opt.shape_rings && !front.empty(); ++r) {
+    std::vector<Index> seeds;
+    seeds.swap(front);
+    for (Index v : seeds)
+      for (Index u : topo.one_rings[sz(v)]) add(u);
+  }
+  std::vector<Index> region;
+  for (Index v = 0; v < n; ++v)
+    if (in[sz(v)] && !fixed[sz(v)]) region.push_back(v);
+  if (region.empty()) return;
+  res.shape = optimize_shape(mesh, x, fixed_ids, {}, opt.shape, region);
+  res.shape_ran = true;
+}
+
 }  // namespace
 }  // namespace untangling
 
@@ -316,7 +353,9 @@ UntangleResult untangle(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<c
     return finish(res, mesh, x, budget, status, std::move(msg));
   };
 
-  res.inverted_before = static_cast<Index>(invalid_faces(mesh, x).size());
+  const std::vector<Index> was_invalid = invalid_faces(mesh, x);
+  const std::vector<Vec2> x_in = x;
+  res.inverted_before = static_cast<Index>(was_invalid.size());
   res.min_quality_before = min_quality(mesh, x);
   if (res.inverted_before == 0)
     return done(UntangleStatus::already_valid, "no element is inverted; nothing to do");
@@ -336,6 +375,7 @@ UntangleResult untangle(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<c
     if (opt.global && opt.polish && res.local_moves > 0 &&
         !polish(mesh, topo, x, fixed, moved, opt, budget, res))
       return done(UntangleStatus::interrupted, summary(mesh, res) + "; interrupted");
+    if (opt.shape_optimize) finish_shape(mesh, topo, x, x_in, was_invalid, fixed_ids, fixed, opt, res);
     return done(UntangleStatus::untangled, summary(mesh, res));
   }
   if (!opt.global)
@@ -345,7 +385,10 @@ UntangleResult untangle(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<c
                     summary(mesh, res), bad, invalid_faces(mesh, x).front()));
 
   const UntangleStatus status = global_pass(mesh, topo, x, fixed, moved, bad, opt, budget, res);
-  if (status == UntangleStatus::untangled) return done(status, summary(mesh, res));
+  if (status == UntangleStatus::untangled) {
+    if (opt.shape_optimize) finish_shape(mesh, topo, x, x_in, was_invalid, fixed_ids, fixed, opt, res);
+    return done(status, summary(mesh, res));
+  }
   const std::vector<Index> left = invalid_faces(mesh, x);
   const std::string why = status == UntangleStatus::interrupted ? "interrupted"
                           : status == UntangleStatus::time_limit

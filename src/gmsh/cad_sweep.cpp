@@ -675,7 +675,12 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   for (const Vec2& v : y) handles.push_back(fit.to_source(v));
   ProjectionResult proj;
   try {
-    proj = project_face(flat, boundary, handles, spec_.projection, spec_.deform, spec_.untangle, true);
+    ShapeStage stage;
+    stage.enabled = spec_.shape.optimize;
+    stage.options = spec_.shape.options;
+    stage.options.slide_boundary = false;
+    proj =
+        project_face(flat, boundary, handles, spec_.projection, spec_.deform, spec_.untangle, true, &stage);
   } catch (const NoValidResultError& e) {
     throw NoValidResultError(
         fmt::format("volume '{}': projecting the source face {} onto the target face {}: {}", c.name,

@@ -187,15 +187,17 @@ double best_offset(const LoopGeom& s, const LoopGeom& t) {
   return best_d;
 }
 
-/// Cost of putting a target corner of interior angle beta on a node with e elements, in units of
-/// squared node spacings: forbidden for a reflex corner on a single element; otherwise it prefers
-/// element angles beta/e near 90°.
-double suitability(double beta, Index e) {
+/// Cost of putting a target corner of interior angle beta on a node with e elements whose source
+/// angle is phi, in units of squared node spacings: forbidden for a reflex corner on a single
+/// element; otherwise it prefers element angles near 90° at both ends (the corner's ceiling
+/// sin(beta/e), docs/SHAPE.md, and the source's sin(phi/e)). Weighted so that a node up to about two
+/// spacings away with the better ceiling wins: the shape stage slides the spacing back.
+double suitability(double beta, double phi, Index e) {
   if (e < 1) return forbidden;
   if (beta > pi && e < 2) return forbidden;
-  const double per = beta / static_cast<double>(e);
-  const double d = (per - 0.5 * pi) / (0.5 * pi);
-  return 4.0 * d * d;
+  const double ne = static_cast<double>(e);
+  const double d = std::max(std::abs(beta / ne - 0.5 * pi), std::abs(phi / ne - 0.5 * pi)) / (0.5 * pi);
+  return 16.0 * d * d;
 }
 
 std::string corner_kind(double beta) {
@@ -367,7 +369,7 @@ private:
 
   /// Target corner j takes source node i in step 2.
   void assign(std::size_t j, std::size_t i) {
-    const bool unsuitable = suitability(t_.angle[j], sl_.elems[i]) >= forbidden;
+    const bool unsuitable = suitability(t_.angle[j], s_.angle[i], sl_.elems[i]) >= forbidden;
     add(i, static_cast<std::ptrdiff_t>(j),
         unsuitable ? CornerMatch::nearest_unsuitable : CornerMatch::nearest_suitable);
     anchor(i, j);
@@ -415,7 +417,7 @@ private:
     const auto pick = assign_in_order(rest.size(), m_, [&](std::size_t c, std::size_t k) {
       const std::size_t j = rest[corder[c]], i = nodes[k];
       const double du = (wrap(s_.cum[i] - cut, s_.length) - wrap(pref[corder[c]] - cut, s_.length)) / h_;
-      return du * du + suitability(t_.angle[j], sl_.elems[i]);
+      return du * du + suitability(t_.angle[j], s_.angle[i], sl_.elems[i]);
     });
     for (std::size_t c = 0; c < rest.size(); ++c) assign(rest[corder[c]], nodes[pick[c]]);
   }
@@ -449,7 +451,7 @@ private:
         const std::size_t j = corners[c], i = nodes[k];
         const double pref = wrap(t_.cum[j] - A.arc, t_.length) / span_t * span_s;
         const double du = (wrap(s_.cum[i] - s_.cum[A.src], s_.length) - pref) / h_;
-        return du * du + suitability(t_.angle[j], sl_.elems[i]);
+        return du * du + suitability(t_.angle[j], s_.angle[i], sl_.elems[i]);
       });
       for (std::size_t c = 0; c < corners.size(); ++c) assign(corners[c], nodes[pick[c]]);
     }

@@ -75,7 +75,7 @@ void make_valid(const PolyMesh2& mesh, std::vector<Vec2>& x, std::span<const Ind
 ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> boundary,
                               std::span<const Vec2> targets, ProjectionMethod method,
                               const DeformOptions& deform_options, const UntangleOptions& untangle_options,
-                              bool untangle_result) {
+                              bool untangle_result, const ShapeStage* shape) {
   if (boundary.size() != targets.size())
     throw InvalidInputError(
         fmt::format("projection: {} boundary nodes but {} targets", boundary.size(), targets.size()));
@@ -115,12 +115,30 @@ ProjectionResult project_face(const PolyMesh2& source, std::span<const Index> bo
   out.report.max_boundary_error = err;
   if (untangle_result) {
     make_valid(source, out.positions, boundary, untangle_options, "projection", out.report);
+    if (shape && shape->enabled) {
+      // Every boundary node not on a sliding loop stays on its target.
+      std::vector<char> slides(source.points.size(), 0);
+      if (shape->options.slide_boundary)
+        for (const SlidingLoop& l : shape->sliding)
+          for (Index v : l.nodes) slides[sz(v)] = 1;
+      for (Index v : shape->fixed) slides[sz(v)] = 0;
+      std::vector<Index> fixed;
+      for (Index v : boundary)
+        if (!slides[sz(v)]) fixed.push_back(v);
+      out.report.shape = optimize_shape(source, out.positions, fixed, shape->sliding, shape->options);
+      out.report.shape_ran = true;
+      out.report.shape_slide = shape->options.slide_boundary && !shape->sliding.empty();
+      out.report.min_quality = out.report.shape.min_sj_after;
+    }
   } else {
     const auto bad = inverted_elements(source, out.positions);
     out.report.inverted_before = out.report.inverted_after = static_cast<Index>(bad.size());
     out.report.inverted_elements_before = bad;
     out.report.min_quality = min_planar_quality(source, out.positions);
   }
+  out.boundary_positions.resize(boundary.size());
+  for (std::size_t i = 0; i < boundary.size(); ++i)
+    out.boundary_positions[i] = out.positions[sz(boundary[i])];
   out.report.seconds = now_seconds() - t0;
   return out;
 }

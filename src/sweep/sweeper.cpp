@@ -1,10 +1,13 @@
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
@@ -111,8 +114,16 @@ struct Sweeper::Impl {
     if (proj) return *proj;
     get_corr();
     const double t0 = now_seconds();
+    ShapeStage stage;
+    stage.enabled = spec.shape.optimize;
+    stage.options = spec.shape.options;
+    // A target mesh fixes its boundary nodes; an outline lets them slide between the corners.
+    if (spec.target.loops.empty()) stage.options.slide_boundary = false;
+    for (const LoopCorrespondence& l : corr->loops) stage.sliding.push_back({l.nodes, l.target_outline});
+    for (const CornerReport& c : corr->corners)
+      if (c.target_vertex >= 0 && c.source_node >= 0) stage.fixed.push_back(c.source_node);
     proj = project_face(*source, corr->boundary_nodes, corr->boundary_targets, spec.projection, spec.deform,
-                        spec.untangle, true);
+                        spec.untangle, true, &stage);
     times.projection = now_seconds() - t0;
     return *proj;
   }
@@ -126,7 +137,7 @@ struct Sweeper::Impl {
     lo.method = spec.projection == ProjectionMethod::arap      ? Method::arap
                 : spec.projection == ProjectionMethod::laplace ? Method::laplace
                                                                : Method::paper;
-    layers = build_layers(*source, corr->boundary_nodes, corr->boundary_targets, proj->positions, spec.path,
+    layers = build_layers(*source, corr->boundary_nodes, proj->boundary_positions, proj->positions, spec.path,
                           spec.layers_method, lo, spec.untangle);
     times.layers = now_seconds() - t0;
     return *layers;
@@ -161,6 +172,64 @@ const ProjectionResult& Sweeper::projection() {
 const LayerStack& Sweeper::layers() {
   return impl_->get_layers();
 }
+
+namespace {
+
+double min_sj(const PolyMesh2& m, std::span<const Vec2> x, Index& worst) {
+  double q = 1.0;
+  for (Index f = 0; f < m.n_faces(); ++f) {
+    const double v = planar_scaled_jacobian(m.faces[sz(f)], x);
+    if (v < q) q = v, worst = f;
+  }
+  return q;
+}
+
+void fill_ceiling(const PolyMesh2& source, const MeshTopology& topo, const Correspondence& corr,
+                  std::span<const Vec2> end, SweepResult& r) {
+  QualityCeiling& c = r.ceiling;
+  r.corner_quality.clear();
+  for (std::size_t i = 0; i < corr.corners.size(); ++i) {
+    const CornerReport& cr = corr.corners[i];
+    CornerQuality q;
+    q.k = cr.source_elements;
+    if (cr.target_vertex >= 0 && q.k > 0) {
+      q.theta_over_k_deg = cr.target_angle_deg / static_cast<double>(q.k);
+      q.ceiling = std::clamp(std::sin(q.theta_over_k_deg * std::numbers::pi / 180.0), -1.0, 1.0);
+      if (q.ceiling < c.worst_corner_ceiling)
+        c.worst_corner_ceiling = q.ceiling, c.worst_corner = static_cast<Index>(i);
+    }
+    q.achieved = 1.0;
+    if (cr.source_node >= 0)
+      for (Index f : topo.vertex_faces[sz(cr.source_node)])
+        q.achieved = std::min(q.achieved, planar_scaled_jacobian(source.faces[sz(f)], end));
+    r.corner_quality.push_back(q);
+  }
+  Index ws = -1, we = -1;
+  c.source_min_sj = min_sj(source, source.points, ws);
+  c.end_face_min_sj = min_sj(source, end, we);
+  c.bound = std::min(c.worst_corner_ceiling, c.source_min_sj);
+  if (!r.hexes.done) {
+    c.within = true;
+    return;
+  }
+  c.min_hex_sj = r.hexes.min_scaled_jacobian;
+  c.within = c.min_hex_sj >= c.bound - 0.05;
+  if (c.within) return;
+  if (c.end_face_min_sj < c.bound - 0.05)
+    c.reason = fmt::format(
+        "the end face's worst element {} (planar scaled Jacobian {:.3f}) is below what the corners allow "
+        "({:.3f}): the projection and the shape optimisation stopped short of it there",
+        we, c.end_face_min_sj, c.bound);
+  else
+    c.reason = fmt::format(
+        "both end faces reach {:.3f} or better, but hex {} (layer {}) has {:.3f}: its side edges lean "
+        "between "
+        "the layers (the section changes faster than the sweep advances); a longer path or more layers "
+        "near the change lowers the lean",
+        std::min(c.end_face_min_sj, c.source_min_sj), r.hexes.worst_hex, r.hexes.worst_layer, c.min_hex_sj);
+}
+
+}  // namespace
 
 SweepResult Sweeper::run() {
   Impl& s = *impl_;
@@ -202,6 +271,7 @@ SweepResult Sweeper::run() {
               c.worst_centroid.y(), c.worst_centroid.z(), c.min_scaled_jacobian),
           c.worst_hex);
   }
+  fill_ceiling(*s.source, *s.topo, *s.corr, s.proj->positions, r);
   r.source = *s.source;
   r.correspondence = *s.corr;
   r.projection = s.proj->report;

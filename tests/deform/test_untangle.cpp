@@ -311,6 +311,7 @@ TEST(Untangle, IsolatedFlipIsFixedByTheLocalPassAlone) {
   ASSERT_GT(count_invalid(m, x), 0);
   UntangleOptions opt;
   opt.global = false;
+  opt.shape_optimize = false;  // the local pass alone (the shape stage has its tests)
   const UntangleResult r = untangle(m, x, fixed, opt);
   report("isolated flip (local only)", r);
   EXPECT_TRUE(r.success) << r.message;

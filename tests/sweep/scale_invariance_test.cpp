@@ -54,11 +54,18 @@ double representation_error(const Similarity& S) {
 }
 
 TEST(SweepScaleInvariance, TinyAndFarSectionsGiveTheMappedHexMesh) {
-  const SweepResult unit = sweep(circle_to_square({}));
+  // The projection's invariance, node for node: the shape stage is a local search whose path may
+  // turn on the last bits of the coordinates, so it has a test of its own below.
+  auto circle_to_square_raw = [](const Similarity& S) {
+    SweepSpec spec = circle_to_square(S);
+    spec.shape.optimize = false;
+    return spec;
+  };
+  const SweepResult unit = sweep(circle_to_square_raw({}));
   ASSERT_EQ(unit.hexes.n_inverted, 0);
   for (const Similarity& S : {Similarity{1e-6, Vec2::Zero()}, Similarity{1.0, Vec2(1e6, 1e6)},
                               Similarity{1e-6, Vec2(1e6, 1e6)}, Similarity{1e6, Vec2(-3e6, 2e6)}}) {
-    const SweepResult r = sweep(circle_to_square(S));
+    const SweepResult r = sweep(circle_to_square_raw(S));
     EXPECT_EQ(r.hexes.n_inverted, 0) << "s " << S.s << " t " << S.t.transpose();
     // Same correspondence: the corners took the same source nodes.
     ASSERT_EQ(r.correspondence.corners.size(), unit.correspondence.corners.size());
@@ -71,6 +78,20 @@ TEST(SweepScaleInvariance, TinyAndFarSectionsGiveTheMappedHexMesh) {
     // deformer, tests/deform/scale_invariance_test.cpp).
     EXPECT_LE(relative_difference(unit.mesh, r.mesh, S), 1e4 * representation_error(S))
         << "s " << S.s << " t " << S.t.transpose();
+  }
+}
+
+TEST(SweepScaleInvariance, ShapeStageGivesTheSameQualityOnTinyAndFarSections) {
+  const SweepResult unit = sweep(circle_to_square({}));
+  ASSERT_TRUE(unit.projection.shape_ran);
+  for (const Similarity& S : {Similarity{1e-6, Vec2::Zero()}, Similarity{1e6, Vec2(-3e6, 2e6)}}) {
+    const SweepResult r = sweep(circle_to_square(S));
+    EXPECT_EQ(r.hexes.n_inverted, 0);
+    EXPECT_NEAR(r.projection.shape.min_sj_after, unit.projection.shape.min_sj_after, 1e-3)
+        << "s " << S.s << " t " << S.t.transpose();
+    EXPECT_NEAR(r.hexes.min_scaled_jacobian, unit.hexes.min_scaled_jacobian, 1e-3);
+    EXPECT_LT(relative_difference(unit.mesh, r.mesh, S), 0.25)
+        << "the same mesh, give or take a local search";
   }
 }
 

@@ -145,16 +145,27 @@ TEST(SweepCases, ExactAffineTargetIsReproduced) {
   const PolyMesh2 d = disk();
   PolyMesh2 image = d;
   for (Vec2& p : image.points) p = A * p + b;
+  // The projection reproduces it; the shape stage (on by default) then raises the O-grid's worst
+  // elements, so it is switched off for the exactness and checked for "never worse" after.
   SweepSpec s;
   s.source.mesh = d;
   s.target.mesh = image;
   s.path.length = 1.0;
   s.path.layers = 3;
+  s.shape.optimize = false;
   Sweeper sw(s);
   double err = 0.0;
   for (Index v = 0; v < d.n_vertices(); ++v)
     err = std::max(err, (sw.projection().positions[sz(v)] - image.points[sz(v)]).norm());
   EXPECT_LE(err, 1e-10);
+  s.shape.optimize = true;
+  Sweeper optimised(s);
+  const ProjectionResult& po = optimised.projection();
+  ASSERT_TRUE(po.report.shape_ran);
+  EXPECT_GE(po.report.shape.min_sj_after, sw.projection().report.min_quality);
+  for (std::size_t i = 0; i < po.boundary_positions.size(); ++i)
+    EXPECT_EQ(po.boundary_positions[i], sw.projection().boundary_positions[i])
+        << "a target mesh's nodes stay";
 }
 
 TEST(SweepCases, CircleToSquare) {

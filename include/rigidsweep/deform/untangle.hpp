@@ -4,6 +4,7 @@
 // the regularised foldover-free energy of Garanzha et al. 2021 with a damped Newton method.
 #include <functional>
 #include <optional>
+#include <rigidsweep/deform/shape_optimize.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <span>
 #include <string>
@@ -77,6 +78,12 @@ struct UntangleOptions {
   UntangleLinearSolver linear_solver = UntangleLinearSolver::automatic;
   Index cholmod_min_vertices = 8000;  ///< automatic: supernodal from this many optimised vertices
   double max_seconds = 0.0;           ///< wall-clock limit (steady clock), <= 0: none
+  /// Once everything is valid, shape-optimise (optimize_shape(), to convergence) the free vertices
+  /// within `shape_rings` rings of what the untangler moved and of the faces that were invalid,
+  /// so that it ends at a good mesh rather than a barely valid one (docs/SHAPE.md).
+  bool shape_optimize = true;
+  int shape_rings = 3;
+  ShapeOptions shape;
   /// Called after every outer iteration; return false to stop (UntangleStatus::interrupted).
   std::function<bool(const UntangleProgress&)> should_continue;
 };
@@ -109,7 +116,9 @@ struct UntangleResult {
   std::vector<Index> still_inverted;  ///< ids of the invalid faces left in x
   double min_quality_before = 0.0;    ///< min planar scaled Jacobian (< 0 when inverted)
   double min_quality_after = 0.0;
-  double energy = 0.0;  ///< final normalised energy of the last region (0 if no global pass)
+  double energy = 0.0;     ///< final normalised energy of the last region (0 if no global pass)
+  bool shape_ran = false;  ///< the shape optimisation ran after untangling
+  ShapeResult shape;       ///< its figures
   double seconds = 0.0;
   std::vector<BoundaryObstruction> obstructions;  ///< filled when check_boundary found some
   std::string message;                            ///< one line for a user: what happened, what to do

@@ -122,6 +122,9 @@ struct CadSweepSpec {
   LayersMethod layers_method = LayersMethod::automatic;
   DeformOptions deform = default_sweep_deform_options();
   UntangleOptions untangle;
+  /// Shape optimisation of each volume's projected target face (interior nodes: the cap's boundary
+  /// nodes are shared with the linking faces' meshes, so they do not slide here).
+  ShapeSpec shape;
 };
 
 /// True for the extensions the CAD reader takes: .step .stp .iges .igs .brep (any case).

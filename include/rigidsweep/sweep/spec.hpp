@@ -3,6 +3,7 @@
 // Plain structs; config/sweep_spec.hpp reads them from JSON, check_spec() validates them.
 #include <optional>
 #include <rigidsweep/deform/options.hpp>
+#include <rigidsweep/deform/shape_optimize.hpp>
 #include <rigidsweep/deform/untangle.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <string>
@@ -96,6 +97,12 @@ struct CorrespondenceOptions {
 /// defaults"); the library's own defaults (area model, ω = 500) suit interactive bending.
 DeformOptions default_sweep_deform_options();
 
+/// The shape-optimisation stage after the projection (docs/SHAPE.md): spec key "shape".
+struct ShapeSpec {
+  bool optimize = true;  ///< run it ("optimize")
+  ShapeOptions options;  ///< "slide_boundary", "max_passes", "min_edge_ratio"
+};
+
 struct SweepSpec {
   SourceSpec source;
   TargetSpec target;
@@ -107,6 +114,7 @@ struct SweepSpec {
   /// constraint mode are set by the sweep (hard handles, Reference::affine).
   DeformOptions deform = default_sweep_deform_options();
   UntangleOptions untangle;
+  ShapeSpec shape;
 };
 
 std::string_view to_string(PathType t);

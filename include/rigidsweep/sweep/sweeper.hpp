@@ -47,6 +47,26 @@ struct HexCheck {
   Vec3 worst_centroid = Vec3::Zero();
 };
 
+/// What the corners allow (docs/SHAPE.md): a target corner of angle θ taking a source node with k
+/// elements gives them θ/k on average, so no placement does better than sin(θ/k) there.
+struct CornerQuality {
+  Index k = 0;                    ///< elements at the source node
+  double theta_over_k_deg = 0.0;  ///< target angle / k
+  double ceiling = 1.0;           ///< sin(θ/k), clamped to [-1, 1]
+  double achieved = 0.0;          ///< min planar scaled Jacobian of those elements at the end face
+};
+
+struct QualityCeiling {
+  double worst_corner_ceiling = 1.0;  ///< min over matched corners (1 without corners)
+  Index worst_corner = -1;            ///< index into correspondence.corners
+  double source_min_sj = 1.0;         ///< the source face's own min planar SJ (bounds its end layer)
+  double end_face_min_sj = 1.0;       ///< the projected end face's min planar SJ
+  double min_hex_sj = 0.0;            ///< the check's minimum (0 when not checked)
+  double bound = 1.0;                 ///< min(worst_corner_ceiling, source_min_sj)
+  bool within = true;                 ///< min_hex_sj >= bound - 0.05
+  std::string reason;                 ///< why not, when !within
+};
+
 struct SweepResult {
   HexMesh mesh;
   PolyMesh2 source;  ///< the source face as swept (validated, CCW)
@@ -56,6 +76,8 @@ struct SweepResult {
   std::vector<LayersMethod> layers_tried;
   std::vector<LayerReport> layers;
   HexCheck hexes;
+  std::vector<CornerQuality> corner_quality;  ///< parallel to correspondence.corners
+  QualityCeiling ceiling;
   SweepTimes times;
   std::vector<std::string> notes;
 };
