@@ -25,6 +25,8 @@ using util::sz;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 /// Weight of the mean of a vertex's corners beside their minimum in its score.
 constexpr double kMeanWeight = 1e-3;
+/// Smallest compass step, relative to the first (a quarter of the shortest edge).
+constexpr double kMinStep = 1e-3;
 
 /// A closed polyline by arc length.
 struct Curve {
@@ -167,6 +169,10 @@ public:
       if (mesh_.n_faces() == 0) mn = 0.0;
     };
     measure(r.min_sj_before, r.mean_sj_before, nullptr);
+    std::vector<double> q_rest(sz(mesh_.n_faces()), 1.0);
+    if (opt_.rest_level)
+      for (Index f = 0; f < mesh_.n_faces(); ++f)
+        q_rest[sz(f)] = planar_scaled_jacobian(mesh_.faces[sz(f)], mesh_.points);
     for (Kind k : kind_) {
       if (k != Kind::fixed) ++r.optimised_vertices;
       if (k == Kind::slide) ++r.sliding_vertices;
@@ -183,6 +189,7 @@ public:
       order.clear();
       for (Index f = 0; f < mesh_.n_faces(); ++f) {
         if (q[sz(f)] >= cut) continue;
+        if (opt_.rest_level && q[sz(f)] >= q_rest[sz(f)] - 1e-9) continue;
         const Face& face = mesh_.faces[sz(f)];
         for (int k = 0; k < face.size(); ++k) {
           const Index v = face[k];
@@ -273,7 +280,7 @@ private:
     for (Index u : topo_.one_rings[sz(v)]) h = std::min(h, (x_[sz(v)] - x_[sz(u)]).norm());
     if (!(h > 0.0) || !std::isfinite(h)) return 0;
     h *= 0.25;
-    const double h_min = 1e-3 * h;
+    const double h_min = kMinStep * h;
     auto cur = objective(v, x_[sz(v)]);
     if (cur.first <= 0.0) return 0;  // cannot happen for a valid mesh; never make it worse
     int moves = 0;

@@ -136,8 +136,8 @@ TEST(ShapeOptimize, SlidingBoundaryNodesStayOnTheOutlineInOrderAndReachWhatFixed
     p.y() *= H;
     p.x() += 0.6 * p.x() * (1.0 - p.x()) * (1.0 - p.y() / H);
   }
-  PolyMesh2 rest = g.mesh;
-  rest.points = start;
+  PolyMesh2 rest = g.mesh;  // the uniform strip
+  for (Vec2& p : rest.points) p.y() *= H;
   std::vector<Vec2> fixed_x = start, slid_x = start;
   optimize_shape(rest, fixed_x, g.loop, {}, all_elements());
   const ShapeResult slid_r =

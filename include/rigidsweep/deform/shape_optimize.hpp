@@ -23,6 +23,11 @@ struct ShapeOptions {
   /// optimised in a pass.
   double band = 0.25;
   double good = 0.9;
+  /// Leave an element alone once it is as good as at rest (mesh.points): a projection that made
+  /// it no worse than the source needs no help there, and moving it anyway would make the end
+  /// face differ from the source where they were alike (a twisted copy would lose its layers'
+  /// quality).
+  bool rest_level = true;
   /// Stop when a pass raised the minimum by less than this (after at least `min_passes`).
   double tolerance = 1e-4;
   int min_passes = 4;
