@@ -5,10 +5,12 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <rigidsweep/config/deform_option_table.hpp>
 #include <rigidsweep/config/deform_report.hpp>
 #include <rigidsweep/config/handles.hpp>
 #include <rigidsweep/deform/deformer.hpp>
+#include <rigidsweep/deform/valid_result.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/io/svg.hpp>
@@ -88,6 +90,7 @@ struct DeformArgs {
   DeformOptionFlags options;
   bool quiet = false;
   bool fail_on_inverted = false;
+  bool untangle = true;
   int msh_version = 41;
   bool binary = false;
 };
@@ -201,6 +204,23 @@ void run_deform(const DeformArgs& a) {
     throw Error(fmt::format("the deformation returned {} positions for {} vertices", result.positions.size(),
                             mesh.points.size()));
   }
+  // ---- a valid result: untangle what the deformer left inverted, the handles held in place --------
+  std::optional<ValidResultReport> untangled;
+  if (a.untangle) {
+    UntangleOptions untangle_options;
+    untangle_options.should_continue = [](const UntangleProgress&) { return !interrupt_requested(); };
+    if (result.inverted_count > 0)
+      progress.update(fmt::format("untangling {} inverted elements", result.inverted_count));
+    untangled = make_deform_valid(mesh, result, handle_file.handles, untangle_options);
+    progress.clear();
+    throw_if_interrupted();
+    if (!untangled->success) {
+      throw NoValidResultError(
+          fmt::format("{}: {}; nothing was written (--no-untangle writes the raw result)", a.mesh,
+                      untangled->message),
+          untangled->element);
+    }
+  }
   if (result.inverted_count > 0) {
     const std::string what = fmt::format("{} of {} elements are inverted: {}", result.inverted_count,
                                          mesh.n_faces(), id_list(result.inverted_elements));
@@ -208,7 +228,7 @@ void run_deform(const DeformArgs& a) {
       throw NoValidResultError(what + " (--fail-on-inverted: nothing was written)",
                                result.inverted_elements.empty() ? -1 : result.inverted_elements.front());
     }
-    print_warning(what + "; the output is written anyway (use --fail-on-inverted to refuse)");
+    print_warning(what + "; the output is written anyway (--no-untangle; use --fail-on-inverted to refuse)");
   }
 
   // ---- outputs: staged, then renamed into place together ----------------------------------------
@@ -244,6 +264,8 @@ void run_deform(const DeformArgs& a) {
     context.bbox_diagonal = diag;
     context.notes = validation.notes;
     context.read_seconds = read_seconds;
+    context.untangle_enabled = a.untangle;
+    context.untangle = untangled;
     context.total_seconds = total.seconds();
     staged.write(a.report, [&](const fs::path& p) { write_deform_report(p, result, options, context); });
   }
@@ -268,7 +290,20 @@ void run_deform(const DeformArgs& a) {
              result.converged ? "converged" : "not converged", to_string(result.stop_reason));
   fmt::print("  energy        {} (initial {})\n", short_number(result.energy),
              result.energy_history.empty() ? std::string("-") : short_number(result.energy_history.front()));
-  fmt::print("  inverted      {}\n", result.inverted_count);
+  if (untangled && untangled->attempted) {
+    const ValidResultReport& u = *untangled;
+    fmt::print("  inverted      {} (untangled: {} before, handles held in place{})\n", result.inverted_count,
+               u.inverted_before, u.start == "laplace" ? ", restarted from the Laplacian solution" : "");
+    fmt::print(
+        "  untangle      {} outer / {} Newton iterations, {} local moves, {:.3f} s; min planar SJ {} -> {}, "
+        "largest move {} (relative {})\n",
+        u.iterations, u.newton_iterations, u.local_moves, u.seconds, short_number(u.min_quality_before),
+        short_number(u.min_quality_after), short_number(u.max_move),
+        short_number(diag > 0 ? u.max_move / diag : 0.0));
+  } else {
+    fmt::print("  inverted      {}{}\n", result.inverted_count,
+               a.untangle || result.inverted_count == 0 ? "" : " (--no-untangle: the raw result)");
+  }
   fmt::print("  handle error  {} (relative {})\n", short_number(result.max_handle_error),
              short_number(diag > 0 ? result.max_handle_error / diag : 0.0));
   fmt::print("  area ratio    [{:.4f}, {:.4f}]\n", result.area_ratio_min, result.area_ratio_max);
@@ -311,8 +346,14 @@ void add_deform_command(CLI::App& app) {
   args->options.add_to(*sub, "Method");
 
   const auto out_group = "Output";
-  sub->add_flag("--fail-on-inverted", args->fail_on_inverted,
-                "Exit 2 and write nothing if the result has inverted elements (default: warn and write)")
+  sub->add_flag("--untangle,!--no-untangle", args->untangle,
+                "Untangle inverted elements with the handles held in place; exit 2 and write nothing if "
+                "that is impossible (default on; --no-untangle writes the raw result with a warning)")
+      ->group(out_group);
+  sub->add_flag(
+         "--fail-on-inverted", args->fail_on_inverted,
+         "Exit 2 and write nothing if the result has inverted elements (with --no-untangle; by default "
+         "nothing inverted is written)")
       ->group(out_group);
   sub->add_option("--msh-version", args->msh_version, "MSH version of .msh output: 41 or 22")
       ->capture_default_str()

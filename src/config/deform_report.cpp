@@ -13,7 +13,43 @@ Json number(double v) {
   return std::isfinite(v) ? Json(v) : Json(nullptr);
 }
 
+Json untangle_json(const ValidResultReport& u) {
+  Json j = Json::object();
+  j["enabled"] = true;
+  j["attempted"] = u.attempted;
+  j["success"] = u.success;
+  j["status"] = std::string(to_string(u.status));
+  j["inverted_before"] = u.inverted_before;
+  j["inverted_after"] = u.inverted_after;
+  j["still_inverted"] = u.still_inverted;
+  j["fixed_vertices"] = u.fixed_vertices;
+  j["iterations"] = u.iterations;
+  j["newton_iterations"] = u.newton_iterations;
+  j["local_moves"] = u.local_moves;
+  j["regions"] = u.regions;
+  j["min_planar_sj_before"] = number(u.min_quality_before);
+  j["min_planar_sj_after"] = number(u.min_quality_after);
+  j["max_move"] = number(u.max_move);
+  j["seconds"] = number(u.seconds);
+  j["start"] = u.start;
+  if (!u.first_attempt.empty()) j["first_attempt"] = u.first_attempt;
+  Json obstructions = Json::array();
+  for (const BoundaryObstruction& o : u.obstructions)
+    obstructions.push_back({{"kind", std::string(to_string(o.kind))},
+                            {"element", o.element},
+                            {"vertex", o.vertex},
+                            {"message", o.message}});
+  j["obstructions"] = std::move(obstructions);
+  j["element"] = u.element;
+  j["message"] = u.message;
+  return j;
+}
+
 }  // namespace
+
+std::string valid_result_json(const ValidResultReport& report) {
+  return untangle_json(report).dump(2);
+}
 
 std::string deform_report_json(const DeformResult& r, const DeformOptions& o, const DeformReportContext& c) {
   Json j = Json::object();
@@ -44,6 +80,10 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
   j["max_handle_error"] = number(r.max_handle_error);
   j["max_handle_error_relative"] =
       c.bbox_diagonal > 0.0 ? number(r.max_handle_error / c.bbox_diagonal) : Json(nullptr);
+  if (c.untangle)
+    j["untangle"] = untangle_json(*c.untangle);
+  else
+    j["untangle"] = {{"enabled", c.untangle_enabled}};
   j["area_ratio_min"] = number(r.area_ratio_min);
   j["area_ratio_max"] = number(r.area_ratio_max);
   j["formulation_used"] = r.direct_formulation ? "direct" : "local-global";

@@ -293,7 +293,8 @@ def write_flip_case(ctx):
 @case
 def inverted_warns_and_writes(ctx):
     write_flip_case(ctx)
-    rc, out, err = ctx.run("deform", "sq.obj", "--handles", "flip.json", "-o", "o.obj", "--report", "r.json")
+    rc, out, err = ctx.run("deform", "sq.obj", "--handles", "flip.json", "-o", "o.obj", "--report", "r.json",
+                           "--no-untangle")
     check(rc == 0, f"exit {rc}: {err}")
     check("warning" in err and "inverted" in err, f"no warning: {err!r}")
     r = json.load(open(ctx.path("r.json")))
@@ -310,7 +311,8 @@ def inverted_fail_flag(ctx):
     write_flip_case(ctx)
     os.mkdir(ctx.path("out"))
     expect_failure(ctx, ["deform", "sq.obj", "--handles", "flip.json", "-o", "out/o.obj", "--report", "out/r.json",
-                         "--svg", "out/p.svg", "--fail-on-inverted"], 2, "inverted", "nothing was written",
+                         "--svg", "out/p.svg", "--fail-on-inverted", "--no-untangle"], 2, "inverted",
+                   "nothing was written",
                    outdir=ctx.path("out"))
 
 

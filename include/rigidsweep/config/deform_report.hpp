@@ -1,7 +1,9 @@
 #pragma once
 // The JSON report of one deformation (`rigidsweep deform --report`); keys in docs/CLI.md.
 #include <filesystem>
+#include <optional>
 #include <rigidsweep/deform/options.hpp>
+#include <rigidsweep/deform/valid_result.hpp>
 #include <string>
 #include <vector>
 
@@ -25,7 +27,14 @@ struct DeformReportContext {
   std::vector<std::string> notes;
   double read_seconds = 0.0;
   double total_seconds = 0.0;
+  /// Whether inverted results are untangled (the report's "untangle" object says
+  /// {"enabled": false} when not), and what make_deform_valid() did.
+  bool untangle_enabled = true;
+  std::optional<ValidResultReport> untangle;
 };
+
+/// The report's "untangle" object (docs/CLI.md): what make_deform_valid() did.
+std::string valid_result_json(const ValidResultReport& report);
 
 /// The report as pretty-printed JSON text. Non-finite numbers are written as null.
 std::string deform_report_json(const DeformResult& result, const DeformOptions& options,
