@@ -43,6 +43,7 @@ struct ServeArgs {
   int port = 8017;
   int drag_iterations = serve::DragSettings{}.max_iterations;
   double drag_budget_ms = serve::DragSettings{}.budget_seconds * 1e3;
+  bool untangle = true;
 };
 
 /// A request the server refuses: HTTP status and the message the page shows.
@@ -131,6 +132,7 @@ public:
   explicit ServeState(const ServeArgs& a) {
     drag_.max_iterations = a.drag_iterations;
     drag_.budget_seconds = a.drag_budget_ms * 1e-3;
+    untangle_ = a.untangle;
   }
 
   /// Opens a planar mesh, a sweep spec, or (onto the open mesh) a handle file. On failure the
@@ -163,6 +165,7 @@ public:
     }
     auto s = std::make_unique<serve::DeformSession>(read_poly_mesh(path), path_text);
     s->drag_settings() = drag_;
+    s->set_untangle(untangle_);
     Json j = s->mesh_json();
     deform_ = std::move(s);
     mode_ = "deform";
@@ -303,6 +306,7 @@ private:
   }
 
   serve::DragSettings drag_;
+  bool untangle_ = true;
   std::unique_ptr<serve::DeformSession> deform_;
   std::shared_ptr<const serve::HexView> sweep_;
 #ifdef RIGIDSWEEP_HAVE_GMSH
@@ -554,6 +558,8 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--drag-budget", args->drag_budget_ms, "Time budget of a drag update's iterations, ms")
       ->capture_default_str();
+  sub->add_flag("--untangle,!--no-untangle", args->untangle,
+                "Untangle a settled result's inverted elements with the handles held in place (default on)");
   sub->callback([args] { run_serve(*args); });
 }
 

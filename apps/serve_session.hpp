@@ -18,6 +18,7 @@
 #include <rigidsweep/config/deform_report.hpp>
 #include <rigidsweep/config/sweep_spec.hpp>
 #include <rigidsweep/deform/deformer.hpp>
+#include <rigidsweep/deform/valid_result.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/atomic_file.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
@@ -64,6 +65,12 @@ public:
   const std::optional<DeformResult>& last() const noexcept { return last_; }
   int factorizations() const noexcept { return deformer_.factorizations(); }
   DragSettings& drag_settings() noexcept { return drag_; }
+  /// Whether settle() untangles inverted elements with the handles held in place (docs/SERVE.md);
+  /// drags never do (they are bounded), and the next drag starts from the untangled shape.
+  bool untangle() const noexcept { return untangle_; }
+  void set_untangle(bool on) noexcept { untangle_ = on; }
+  /// What the last settle() untangled (none after a drag or with untangling off).
+  const std::optional<ValidResultReport>& last_untangle() const noexcept { return last_untangle_; }
 
   /// Method and ω (and any other option): the next solve refactorises if the system changed.
   /// \throw InvalidInputError for bad values
@@ -108,6 +115,7 @@ public:
       handles_.clear();
       targets_.clear();
       last_.reset();
+      last_untangle_.reset();
       return std::nullopt;
     }
     deformer_.set_handles(vertices);
@@ -118,7 +126,9 @@ public:
 
   /// One interactive update: warm start, at most DragSettings::max_iterations iterations.
   DeformResult drag(std::vector<Vec2> targets) { return solve(std::move(targets), true); }
-  /// Iterates to convergence (the options' iteration limit) from the current shape.
+  /// Iterates to convergence (the options' iteration limit) from the current shape, then
+  /// untangles what is left inverted with the handles fixed (untangle()). If no valid result
+  /// exists the raw one is kept and last_untangle() says why (success = false, element, message).
   DeformResult settle() { return solve(targets_, false); }
   DeformResult settle(std::vector<Vec2> targets) { return solve(std::move(targets), false); }
 
@@ -210,6 +220,10 @@ public:
                      {"setup_seconds", r.setup_seconds},
                      {"solve_seconds", r.solve_seconds},
                      {"factorizations", r.factorizations}};
+      if (last_untangle_)
+        j["result"]["untangle"] = Json::parse(valid_result_json(*last_untangle_));
+      else
+        j["result"]["untangle"] = untangle_ ? Json(nullptr) : Json{{"enabled", false}};
     } else {
       j["result"] = nullptr;
     }
@@ -266,6 +280,9 @@ private:
       if (!r.positions[v].allFinite())
         throw NoValidResultError(
             fmt::format("the deformation produced a non-finite position at vertex {}", v));
+    std::optional<ValidResultReport> valid;
+    if (!bounded && untangle_) valid = make_deform_valid(rest(), r, handles_);
+    last_untangle_ = std::move(valid);
     targets_ = std::move(targets);
     positions_ = r.positions;
     last_ = r;
@@ -277,6 +294,8 @@ private:
   DeformOptions base_;
   Deformer deformer_;
   DragSettings drag_;
+  bool untangle_ = true;
+  std::optional<ValidResultReport> last_untangle_;
   std::vector<Index> handles_;
   std::vector<Vec2> targets_;
   std::vector<Vec2> positions_;

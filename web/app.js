@@ -148,12 +148,20 @@ function showFigures(j) {
   $('handle-count').textContent = handles.length;
   $('factorizations').textContent = j.factorizations;
   if (!r) {
-    for (const id of ['inverted', 'energy', 'iterations', 'stop-reason']) $(id).textContent = '-';
+    for (const id of ['inverted', 'untangled', 'energy', 'iterations', 'stop-reason']) $(id).textContent = '-';
     $('inverted').className = 'figure';
     return;
   }
   $('inverted').textContent = r.inverted_count;
   $('inverted').className = r.inverted_count > 0 ? 'figure bad' : 'figure good';
+  // What the settle's untangling did (null after a drag: drags are never untangled).
+  const u = r.untangle;
+  if (!u) $('untangled').textContent = '-';
+  else if (u.enabled === false) $('untangled').textContent = 'off';
+  else if (!u.attempted) $('untangled').textContent = 'not needed';
+  else $('untangled').textContent = u.success ? `${u.inverted_before} → 0` : 'impossible';
+  $('untangled').className = u && u.attempted && !u.success ? 'figure bad' : 'figure';
+  $('untangled').title = u && u.message ? u.message : '';
   $('energy').textContent = fmt(r.energy);
   $('iterations').textContent = r.iterations + (r.converged ? '' : ' (not converged)');
   $('stop-reason').textContent = r.stop_reason;
@@ -183,7 +191,9 @@ async function call(path, body) {
   const j = await api(path, body);
   applyState(j);
   if (j.server_ms !== undefined) $('timing').textContent = `${fmt(j.server_ms, 3)} / ${fmt(performance.now() - t0, 3)}`;
-  clearError();
+  const u = j.result && j.result.untangle;
+  if (u && u.attempted && !u.success) showError(u.message);  // the raw result is shown, its inversions red
+  else clearError();
   return j;
 }
 

@@ -7,10 +7,12 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <rigidsweep/config/deform_option_table.hpp>
 #include <rigidsweep/config/deform_report.hpp>
 #include <rigidsweep/config/handles.hpp>
 #include <rigidsweep/deform/deformer.hpp>
+#include <rigidsweep/deform/valid_result.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/topology.hpp>
 
@@ -124,12 +126,18 @@ DeformReportContext mesh_context(const PolyMesh2& mesh, const ValidationReport& 
 
 using util::id_list;
 
-/// The CLI's checks of a result (apps/deform.cpp), then (positions, report dict).
+/// The CLI's checks of a result (apps/deform.cpp), then (positions, report dict). `untangled` is
+/// what make_deform_valid() did (none: untangle=False).
 py::tuple finish(DeformResult&& r, const DeformOptions& options, DeformReportContext context, Index n_faces,
-                 bool fail_on_inverted, double total_seconds) {
+                 bool fail_on_inverted, double total_seconds, std::optional<ValidResultReport> untangled) {
   for (std::size_t v = 0; v < r.positions.size(); ++v)
     if (!r.positions[v].allFinite())
       throw NoValidResultError(fmt::format("the deformation produced a non-finite position at vertex {}", v));
+  context.untangle_enabled = untangled.has_value();
+  if (untangled) {
+    require_valid(*untangled);  // NoValidResultError naming the element; nothing is returned
+    context.untangle = std::move(untangled);
+  }
   if (r.inverted_count > 0) {
     const std::string what = fmt::format("{} of {} elements are inverted: {}", r.inverted_count, n_faces,
                                          id_list(r.inverted_elements));
@@ -144,6 +152,16 @@ py::tuple finish(DeformResult&& r, const DeformOptions& options, DeformReportCon
   shown.on_iteration = nullptr;
   py::object report = json_loads(deform_report_json(r, shown, context));
   return py::make_tuple(points_array(std::move(r.positions)), report);
+}
+
+/// make_deform_valid() with the handles fixed when `untangle` (GIL released by the caller),
+/// interruptible through `poll`.
+std::optional<ValidResultReport> valid_result(bool untangle, const PolyMesh2& mesh, DeformResult& r,
+                                              std::span<const Index> handles, InterruptPoll& poll) {
+  if (!untangle) return std::nullopt;
+  UntangleOptions o;
+  o.should_continue = [&poll](const UntangleProgress&) { return poll.poll(); };
+  return make_deform_valid(mesh, r, handles, o);
 }
 
 using util::seconds_since;
@@ -207,8 +225,13 @@ same names in kebab-case, --max-iterations for max_iterations; the choices are n
 )doc";
 
 constexpr const char* deform_doc_tail =
-    R"doc(  fail_on_inverted           raise NoValidResultError if the result has inverted elements
-                               default False (a RuntimeWarning is issued instead)
+    R"doc(  untangle                   untangle inverted elements with the handles held in place
+                               (docs/DEFORM.md "Valid results"); what was done is
+                               report['untangle']; if impossible, raise NoValidResultError
+                               naming the element. False: the raw result, with a RuntimeWarning
+                               default True
+  fail_on_inverted           raise NoValidResultError if the result has inverted elements
+                               (with untangle=False) default False (a RuntimeWarning instead)
 
 An unknown keyword raises TypeError listing the accepted ones. Bad values raise
 InvalidInputError; bad handles (out of range, repeated, a component without a handle) raise
@@ -230,9 +253,12 @@ void bind_deform(py::module_& m) {
       [](py::handle V, py::handle F, py::handle handles, py::handle targets, const py::kwargs& kwargs) {
         const auto start = std::chrono::steady_clock::now();
         PolyMesh2 mesh = to_poly_mesh(V, F);
-        DeformOptions options = apply_options(DeformOptions{}, kwargs, "deform", {"fail_on_inverted"});
+        DeformOptions options =
+            apply_options(DeformOptions{}, kwargs, "deform", {"fail_on_inverted", "untangle"});
         const bool fail_on_inverted = kwargs.contains("fail_on_inverted") &&
                                       bool_of(kwargs["fail_on_inverted"], "option 'fail_on_inverted'");
+        const bool untangle =
+            !kwargs.contains("untangle") || bool_of(kwargs["untangle"], "option 'untangle'");
         const std::vector<Index> vertices = to_index_vector(handles, "handles");
         const std::vector<Vec2> t = targets_of(targets, vertices.size());
         std::vector<Handle> hs(vertices.size());
@@ -244,13 +270,15 @@ void bind_deform(py::module_& m) {
         InterruptPoll poll;
         options.on_iteration = [&poll](const IterationInfo&) { return poll.poll(); };
         DeformResult r;
+        std::optional<ValidResultReport> untangled;
         {
           py::gil_scoped_release release;
           r = deform(mesh, hs, options);
+          if (!poll.raised()) untangled = valid_result(untangle, mesh, r, vertices, poll);
         }
         poll.rethrow_if_raised();
         return finish(std::move(r), options, std::move(context), mesh.n_faces(), fail_on_inverted,
-                      seconds_since(start));
+                      seconds_since(start), std::move(untangled));
       },
       py::arg("V"), py::arg("F"), py::arg("handles"), py::arg("targets"),
       (std::string(deform_doc_head) + opts + deform_doc_tail).c_str());
@@ -293,7 +321,7 @@ Raises HandleError for an out-of-range or repeated vertex, or a component withou
 for method='siiv'); SolverError if the factorisation fails.)doc");
   cls.def(
       "solve",
-      [](PyDeformer& self, py::handle targets, py::handle initial, bool fail_on_inverted) {
+      [](PyDeformer& self, py::handle targets, py::handle initial, bool fail_on_inverted, bool untangle) {
         const auto start = std::chrono::steady_clock::now();
         const std::vector<Vec2> t = targets_of(targets, self.deformer->handle_vertices().size());
         const std::vector<Vec2> x0 = initial.is_none() ? std::vector<Vec2>{} : to_points2(initial, "initial");
@@ -303,24 +331,32 @@ for method='siiv'); SolverError if the factorisation fails.)doc");
         auto lock = self.lock();
         self.poll = std::make_unique<InterruptPoll>();
         DeformResult r;
+        std::optional<ValidResultReport> untangled;
         {
           py::gil_scoped_release release;
           r = x0.empty() ? self.deformer->solve(t) : self.deformer->solve(t, x0);
+          if (!self.poll->raised())
+            untangled = valid_result(untangle, self.deformer->rest(), r, self.deformer->handle_vertices(),
+                                     *self.poll);
         }
         std::unique_ptr<InterruptPoll> poll = std::move(self.poll);
         poll->rethrow_if_raised();
         DeformReportContext context = self.context;
         context.n_handles = static_cast<Index>(t.size());
         return finish(std::move(r), self.deformer->options(), std::move(context),
-                      self.deformer->rest().n_faces(), fail_on_inverted, seconds_since(start));
+                      self.deformer->rest().n_faces(), fail_on_inverted, seconds_since(start),
+                      std::move(untangled));
       },
       py::arg("targets"), py::arg("initial") = py::none(), py::kw_only(), py::arg("fail_on_inverted") = false,
-      R"doc(solve(targets, initial=None, *, fail_on_inverted=False) -> (X, report)
+      py::arg("untangle") = true,
+      R"doc(solve(targets, initial=None, *, fail_on_inverted=False, untangle=True) -> (X, report)
 
 Solves for new handle targets ((k, 2) float64, targets[i] for the i-th vertex given to
 set_handles), starting from `initial` ((n, 2), optional) or the option `initial`. Returns the
-deformed positions and the report dict, as deform(). Raises HandleError if the target count
-differs from the handle count or a target is not finite.)doc");
+deformed positions and the report dict, as deform(); inverted elements are untangled with the
+handles held in place unless untangle=False (report['untangle']). Raises HandleError if the target
+count differs from the handle count or a target is not finite, NoValidResultError if no valid
+result exists.)doc");
   cls.def(
       "set_options",
       [](PyDeformer& self, const py::kwargs& kwargs) {

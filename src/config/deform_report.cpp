@@ -80,9 +80,10 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
   j["max_handle_error"] = number(r.max_handle_error);
   j["max_handle_error_relative"] =
       c.bbox_diagonal > 0.0 ? number(r.max_handle_error / c.bbox_diagonal) : Json(nullptr);
-  if (c.untangle)
+  if (c.untangle) {
     j["untangle"] = untangle_json(*c.untangle);
-  else
+    j["untangle"].erase("seconds");  // in "times", with the other clocks
+  } else
     j["untangle"] = {{"enabled", c.untangle_enabled}};
   j["area_ratio_min"] = number(r.area_ratio_min);
   j["area_ratio_max"] = number(r.area_ratio_max);
@@ -93,6 +94,7 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
                 {"setup_seconds", number(r.setup_seconds)},
                 {"solve_seconds", number(r.solve_seconds)},
                 {"linear_solve_seconds", number(r.linear_solve_seconds)},
+                {"untangle_seconds", number(c.untangle ? c.untangle->seconds : 0.0)},
                 {"total_seconds", number(c.total_seconds)}};
   return j.dump(2) + "\n";
 }

@@ -102,7 +102,8 @@ def turn120_untangled(ctx):
     check(u["min_planar_sj_before"] < 0 < u["min_planar_sj_after"],
           f"min planar SJ {u['min_planar_sj_before']} -> {u['min_planar_sj_after']}")
     check(u["fixed_vertices"] == r["handles"], f"fixed {u['fixed_vertices']} vs handles {r['handles']}")
-    check(u["iterations"] + u["local_moves"] > 0 and u["seconds"] >= 0, f"nothing reported as done: {u}")
+    check(u["iterations"] + u["local_moves"] > 0, f"nothing reported as done: {u}")
+    check(r["times"]["untangle_seconds"] > 0, f"no untangling time: {r['times']}")
     check(abs(r["max_handle_error"]) < 1e-9 * diag, f"report's handle error {r['max_handle_error']}")
     for word in ("untangle", "min planar SJ", f"untangled: {len(raw_bad)} before"):
         check(word in out, f"stdout lacks {word!r}: {out}")

@@ -138,12 +138,12 @@ class DeformMatchesCli(TempDirTest):
         targets = [[0, 0], [0, 1], [-3, 0], [-3, 1]]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            X, report = rs.deform(V, F, left + right, targets, method="laplace")
+            X, report = rs.deform(V, F, left + right, targets, method="laplace", untangle=False)
         if report["inverted_count"] == 0:
             self.skipTest("no inverted element in this configuration")
         self.assertTrue(any(issubclass(w.category, RuntimeWarning) for w in caught))
         with self.assertRaises(rs.NoValidResultError) as cm:
-            rs.deform(V, F, left + right, targets, method="laplace", fail_on_inverted=True)
+            rs.deform(V, F, left + right, targets, method="laplace", untangle=False, fail_on_inverted=True)
         self.assertIn("inverted", str(cm.exception))
         self.assertEqual(cm.exception.element, report["inverted_elements"][0])
 

@@ -20,6 +20,11 @@ add_test(NAME serve.api
   COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/api_test.py --cli $<TARGET_FILE:rigidsweep_cli>
           --examples ${PROJECT_SOURCE_DIR}/examples --work ${CMAKE_CURRENT_BINARY_DIR}/api_work)
 set_tests_properties(serve.api PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
+# A settle whose deformation inverts quads answers an untangled state (Gmsh disk made at test time).
+add_test(NAME serve.settle_untangle
+  COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/settle_untangle_test.py --cli $<TARGET_FILE:rigidsweep_cli>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/settle_untangle_work)
+set_tests_properties(serve.settle_untangle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS cli)
 
 find_program(RIGIDSWEEP_NODE node)
 if(RIGIDSWEEP_NODE)
