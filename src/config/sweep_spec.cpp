@@ -294,6 +294,11 @@ OJson vec(const Vec2& p) {
 OJson vec(const Vec3& p) {
   return OJson::array({number(p.x()), number(p.y()), number(p.z())});
 }
+OJson numbers(const std::vector<double>& v) {
+  OJson a = OJson::array();
+  for (double x : v) a.push_back(number(x));
+  return a;
+}
 
 OJson stage_json(const StageReport& s) {
   OJson j = OJson::object();
@@ -412,7 +417,13 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
                 {"min_scaled_jacobian", number(res.hexes.min_scaled_jacobian)},
                 {"worst_hex", res.hexes.worst_hex},
                 {"worst_layer", res.hexes.worst_layer},
-                {"worst_centroid", vec(res.hexes.worst_centroid)}};
+                {"worst_centroid", vec(res.hexes.worst_centroid)},
+                {"per_layer_min_sj", numbers(res.hexes.per_layer_min_sj)},
+                {"per_layer_mean_sj", numbers(res.hexes.per_layer_mean_sj)},
+                {"source_face_min_planar_sj", number(res.hexes.source_face_min_planar_sj)},
+                {"end_face_min_planar_sj", number(res.hexes.end_face_min_planar_sj)},
+                {"interior_layers_ok", res.hexes.interior_layers_ok},
+                {"worst_interior_layer", res.hexes.worst_interior_layer}};
   j["times"] = {{"read", number(ctx.read_seconds)},
                 {"meshing", number(res.times.meshing)},
                 {"correspondence", number(res.times.correspondence)},
@@ -566,9 +577,18 @@ std::string cad_sweep_report_json(const CadSweepSpec& spec, const CadSweepResult
                     {"projection", stage_json(v.projection)},
                     {"min_scaled_jacobian", number(v.min_scaled_jacobian)},
                     {"worst_hex", v.worst_hex},
+                    {"per_layer_min_sj", numbers(v.per_layer_min_sj)},
+                    {"per_layer_mean_sj", numbers(v.per_layer_mean_sj)},
+                    {"source_face_min_planar_sj", number(v.source_face_min_planar_sj)},
+                    {"end_face_min_planar_sj", number(v.end_face_min_planar_sj)},
+                    {"interior_layers_ok", v.interior_layers_ok},
+                    {"worst_interior_layer", v.worst_interior_layer},
                     {"notes", v.notes}});
   j["volumes"] = std::move(vols);
-  j["hexes"] = {{"nodes", res.mesh.n_nodes()}, {"hexes", res.mesh.n_hexes()}};
+  bool layers_ok = true;
+  for (const CadVolumeReport& v : res.volumes) layers_ok = layers_ok && v.interior_layers_ok;
+  j["hexes"] = {
+      {"nodes", res.mesh.n_nodes()}, {"hexes", res.mesh.n_hexes()}, {"interior_layers_ok", layers_ok}};
   const CadSweepTimes& t = res.times;
   j["times"] = {{"read", number(ctx.read_seconds)}, {"import", number(t.import)},
                 {"classify", number(t.classify)},   {"surface_meshing", number(t.surface_meshing)},

@@ -14,7 +14,9 @@
 #include <map>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
+#include <rigidsweep/sweep/layers.hpp>
 #include <set>
 #include <unordered_map>
 
@@ -718,6 +720,23 @@ void CadSweeper::sweep_volume(std::size_t vi) {
     for (std::size_t k = 0; k < inner.size(); ++k)
       tgt.nodes[sz(inner[k])] = nodes_.add(Vec3(on[3 * k], on[3 * k + 1], on[3 * k + 2]));
   }
+  {
+    // The caps' own quality, each in its best-fit plane (the target's orientation by its area sign).
+    const auto planar_min = [&](const std::vector<Vec2>& x) {
+      double area = 0.0;
+      for (const Face& f : flat.faces) area += signed_area(f, x);
+      double q = 1.0;
+      for (const Face& f : flat.faces) {
+        const Face g = area < 0.0 ? Face::quad(f[0], f[3], f[2], f[1]) : f;
+        q = std::min(q, planar_scaled_jacobian(g, x));
+      }
+      return q;
+    };
+    std::vector<Vec2> end2;
+    for (Index k = 0; k < nl; ++k) end2.push_back(ft.to2(nodes_.x[sz(tgt.nodes[sz(k)])]));
+    rep.source_face_min_planar_sj = planar_min(flat.points);
+    rep.end_face_min_planar_sj = planar_min(end2);
+  }
   res_.times.projection += w.seconds();
   w.restart();
 
@@ -1178,6 +1197,18 @@ CadSweepResult sweep_cad(const CadSweepSpec& spec) {
           v.min_scaled_jacobian = sj[k];
           v.worst_hex = static_cast<Index>(k);
         }
+    }
+    for (CadVolumeReport& v : res.volumes) {
+      Index b = 0;
+      while (sz(b) + 1 < res.classification.volumes.size() &&
+             res.classification.volumes[sz(b)].volume != v.classification.volume)
+        ++b;
+      const LayerHexQuality lq = layer_hex_quality(sj, res.mesh.layer, res.mesh.block, b);
+      v.per_layer_min_sj = lq.min_sj;
+      v.per_layer_mean_sj = lq.mean_sj;
+      v.interior_layers_ok = lq.interior_ok;
+      v.worst_interior_layer = lq.worst_interior_layer;
+      if (!lq.interior_ok) v.notes.push_back(layer_quality_note(lq));
     }
     res.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
     if (inverted > 0) {

@@ -1,10 +1,15 @@
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <rigidsweep/deform/affine_fit.hpp>
 #include <rigidsweep/deform/deformer.hpp>
 #include <rigidsweep/error.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/layers.hpp>
 #include <rigidsweep/sweep/path.hpp>
@@ -25,7 +30,50 @@ struct Attempt {
   std::vector<LayerReport> reports;
   Index inverted = 0;
   double min_quality = 1.0;  // min planar scaled Jacobian over the interior layers
+  double min_hex = 0.0;      // min hex scaled Jacobian over all hex layers (valid attempts only)
+  bool hex_rule_ok = true;   // the interior hex layers keep the end layers' quality
 };
+
+// The hexes an attempt would give, layer by layer (as assemble_hexes() orients them): the choice
+// between blends is made on these, since the shear between layers costs as much as the planar shape.
+void hex_figures(Attempt& a, const PolyMesh2& source, const std::vector<Vec2>& end,
+                 std::span<const SectionFrame> frames) {
+  const std::size_t L = a.interior.size() + 1;
+  const auto layer = [&](std::size_t k) -> const std::vector<Vec2>& {
+    return k == 0 ? source.points : (k == L ? end : a.interior[k - 1]);
+  };
+  double sign = 0.0;
+  for (const Face& f : source.faces) {
+    const Vec3 p0 = frames[0].map(source.points[sz(f[0])]), p1 = frames[0].map(source.points[sz(f[1])]),
+               p2 = frames[0].map(source.points[sz(f[2])]), q0 = frames[1].map(layer(1)[sz(f[0])]);
+    sign += (p1 - p0).cross(p2 - p0).dot(q0 - p0);
+  }
+  std::vector<double> sj;
+  std::vector<Index> lay;
+  sj.reserve(source.faces.size() * L);
+  lay.reserve(source.faces.size() * L);
+  for (std::size_t k = 0; k < L; ++k)
+    for (const Face& f : source.faces) {
+      std::array<Vec3, 8> p;
+      for (int i = 0; i < 4; ++i) {
+        const Index v = f[sign < 0.0 ? (4 - i) % 4 : i];
+        p[sz(i)] = frames[k].map(layer(k)[sz(v)]);
+        p[sz(i + 4)] = frames[k + 1].map(layer(k + 1)[sz(v)]);
+      }
+      sj.push_back(hex_scaled_jacobian(p));
+      lay.push_back(static_cast<Index>(k));
+    }
+  const LayerHexQuality q = layer_hex_quality(sj, lay);
+  a.min_hex = *std::min_element(q.min_sj.begin(), q.min_sj.end());
+  a.hex_rule_ok = q.interior_ok;
+}
+
+// Of two valid attempts, the one whose interior layers keep the ends' quality, then the higher
+// minimum hex; `a` on ties.
+bool better(const Attempt& a, const Attempt& b) {
+  if (a.hex_rule_ok != b.hex_rule_ok) return a.hex_rule_ok;
+  return a.min_hex >= b.min_hex - 1e-9;
+}
 
 }  // namespace
 
@@ -138,9 +186,12 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
     Attempt lin = run(LayersMethod::linear);
     Attempt aff = run(LayersMethod::affine_blend);
     out.tried = {LayersMethod::linear, LayersMethod::affine_blend};
-    if (lin.inverted == 0 && aff.inverted == 0)
-      chosen = aff.min_quality > lin.min_quality + 1e-9 ? std::move(aff) : std::move(lin);
-    else if (lin.inverted == 0)
+    if (lin.inverted == 0 && aff.inverted == 0) {
+      const auto frames = path_frames(path, out.t);
+      hex_figures(lin, source, end, frames);
+      hex_figures(aff, source, end, frames);
+      chosen = better(lin, aff) ? std::move(lin) : std::move(aff);
+    } else if (lin.inverted == 0)
       chosen = std::move(lin);
     else if (aff.inverted == 0)
       chosen = std::move(aff);
@@ -170,6 +221,59 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
   out.reports = std::move(chosen.reports);
   out.seconds = now_seconds() - t_start;
   return out;
+}
+
+LayerHexQuality layer_hex_quality(std::span<const double> sj, std::span<const Index> layer,
+                                  std::span<const Index> block, Index which, double tolerance) {
+  if (sj.size() != layer.size() || (!block.empty() && block.size() != sj.size()))
+    throw InvalidInputError(
+        fmt::format("layer quality: {} scaled Jacobians, {} layer numbers, {} block numbers", sj.size(),
+                    layer.size(), block.size()));
+  const auto selected = [&](std::size_t i) { return block.empty() || block[i] == which; };
+  Index L = 0;
+  for (std::size_t i = 0; i < sj.size(); ++i) {
+    if (!selected(i)) continue;
+    if (layer[i] < 0) throw InvalidInputError(fmt::format("layer quality: hex {} has layer {}", i, layer[i]));
+    L = std::max(L, layer[i] + 1);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  LayerHexQuality q;
+  q.min_sj.assign(sz(L), nan);
+  q.mean_sj.assign(sz(L), 0.0);
+  q.worst_hex.assign(sz(L), -1);
+  std::vector<std::size_t> count(sz(L), 0);
+  for (std::size_t i = 0; i < sj.size(); ++i) {
+    if (!selected(i)) continue;
+    const std::size_t k = sz(layer[i]);
+    // NaN (a degenerate hex) counts as the worst.
+    if (q.worst_hex[k] < 0 || (!std::isnan(q.min_sj[k]) && (sj[i] < q.min_sj[k] || std::isnan(sj[i])))) {
+      q.min_sj[k] = sj[i];
+      q.worst_hex[k] = static_cast<Index>(i);
+    }
+    q.mean_sj[k] += sj[i];
+    ++count[k];
+  }
+  for (std::size_t k = 0; k < sz(L); ++k) q.mean_sj[k] = count[k] ? q.mean_sj[k] / count[k] : nan;
+  if (L == 0) return q;
+  q.ends_min = std::min(q.min_sj.front(), q.min_sj.back());
+  q.interior_min = q.ends_min;
+  for (Index k = 1; k + 1 < L; ++k)
+    if (q.worst_interior_layer < 0 || q.min_sj[sz(k)] < q.interior_min || std::isnan(q.min_sj[sz(k)])) {
+      q.interior_min = q.min_sj[sz(k)];
+      q.worst_interior_layer = k;
+    }
+  q.interior_ok = L < 3 || q.interior_min >= q.ends_min - tolerance;
+  return q;
+}
+
+std::string layer_quality_note(const LayerHexQuality& q, double tolerance) {
+  if (q.interior_ok) return {};
+  const std::size_t L = q.min_sj.size();
+  return fmt::format(
+      "interior hex layer {} of 0..{} has min scaled Jacobian {:.4g}, below the end layers' {:.4g} (layer 0: "
+      "{:.4g}, layer {}: {:.4g}) by more than {:g}",
+      q.worst_interior_layer, L - 1, q.interior_min, q.ends_min, q.min_sj.front(), L - 1, q.min_sj.back(),
+      tolerance);
 }
 
 }  // namespace rigidsweep

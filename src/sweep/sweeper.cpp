@@ -5,6 +5,7 @@
 #include <optional>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
@@ -167,6 +168,7 @@ SweepResult Sweeper::run() {
   s.get_layers();
   SweepResult r;
   double t0 = now_seconds();
+  std::string layer_note;
   const auto frames = path_frames(s.spec.path, s.layers->t);
   r.mesh = assemble_hexes(*s.source, *s.topo, s.layers->positions, frames);
   s.times.assembly = now_seconds() - t0;
@@ -188,6 +190,19 @@ SweepResult Sweeper::run() {
       c.worst_layer = r.mesh.layer[sz(c.worst_hex)];
       for (Index v : r.mesh.hexes[sz(c.worst_hex)]) c.worst_centroid += r.mesh.nodes[sz(v)] / 8.0;
     }
+    const LayerHexQuality lq = layer_hex_quality(sj, r.mesh.layer);
+    c.per_layer_min_sj = lq.min_sj;
+    c.per_layer_mean_sj = lq.mean_sj;
+    c.interior_layers_ok = lq.interior_ok;
+    c.worst_interior_layer = lq.worst_interior_layer;
+    const auto planar_min = [&](std::span<const Vec2> x) {
+      double q = 1.0;
+      for (const Face& f : s.source->faces) q = std::min(q, planar_scaled_jacobian(f, x));
+      return q;
+    };
+    c.source_face_min_planar_sj = planar_min(s.layers->positions.front());
+    c.end_face_min_planar_sj = planar_min(s.layers->positions.back());
+    layer_note = layer_quality_note(lq);
     s.times.check = now_seconds() - t0;
     r.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
     if (c.n_inverted > 0)
@@ -210,6 +225,7 @@ SweepResult Sweeper::run() {
   r.layers = s.layers->reports;
   r.notes = s.notes;
   for (const auto& n : s.corr->notes) r.notes.push_back(n);
+  if (!layer_note.empty()) r.notes.push_back(layer_note);
   if (s.spec.path.type == PathType::revolve && std::abs(s.spec.path.angle_deg) == 360.0)
     r.notes.push_back(
         "a full 360° revolution: the end face coincides with the start face but its nodes are not merged");

@@ -33,6 +33,13 @@ struct CadVolumeReport {
   StageReport projection;  ///< the projection of the source mesh onto the target face
   double min_scaled_jacobian = 0.0;
   Index worst_hex = -1;  ///< index into the whole mesh
+  /// Per hex layer 0 .. layers-1 of this volume (docs/CAD_SWEEP.md "Layer quality").
+  std::vector<double> per_layer_min_sj, per_layer_mean_sj;
+  /// The caps' own minimum planar scaled Jacobian (each flattened onto its best-fit plane).
+  double source_face_min_planar_sj = 0.0, end_face_min_planar_sj = 0.0;
+  /// Every interior layer's min SJ >= min(layer 0, last layer) - 0.02.
+  bool interior_layers_ok = true;
+  Index worst_interior_layer = -1;
   std::vector<std::string> notes;
 };
 

@@ -3,6 +3,7 @@
 // interior nodes by linear blend, two-sided affine blend or deformation; each layer made valid.
 #include <rigidsweep/sweep/projection.hpp>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace rigidsweep {
@@ -37,5 +38,30 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
                         std::span<const Vec2> boundary_targets, std::span<const Vec2> projected,
                         const PathSpec& path, LayersMethod method, const DeformOptions& deform = {},
                         const UntangleOptions& untangle_options = {});
+
+/// Hex quality layer by layer, and the rule that the interior layers keep the end layers' quality.
+struct LayerHexQuality {
+  std::vector<double> min_sj;       ///< per hex layer 0 .. L-1: the minimum scaled Jacobian
+  std::vector<double> mean_sj;      ///< per hex layer: the mean
+  std::vector<Index> worst_hex;     ///< per hex layer: the hex of the minimum (an index into `sj`)
+  double ends_min = 0.0;            ///< min(min_sj[0], min_sj[L-1])
+  double interior_min = 0.0;        ///< min over layers 1 .. L-2 (ends_min when L < 3)
+  Index worst_interior_layer = -1;  ///< where interior_min is reached, -1 when L < 3
+  /// interior_min >= ends_min - tolerance (always true for L < 3)
+  bool interior_ok = true;
+};
+
+/// The hexes' minimum and mean scaled Jacobian per layer. `layer[i]` is hex i's layer (0-based);
+/// when `block` is not empty only the hexes with block[i] == which count (one volume of several).
+/// A layer with no hex gets NaN. The rule: every interior layer's minimum is at least
+/// min(layer 0, layer L-1) - tolerance.
+/// \throw InvalidInputError if the sizes disagree or a layer is negative
+LayerHexQuality layer_hex_quality(std::span<const double> sj, std::span<const Index> layer,
+                                  std::span<const Index> block = {}, Index which = 0,
+                                  double tolerance = 0.02);
+
+/// The report's words for a rule that does not hold ("interior layer k has min SJ ..."), empty if
+/// it holds.
+std::string layer_quality_note(const LayerHexQuality& q, double tolerance = 0.02);
 
 }  // namespace rigidsweep

@@ -45,6 +45,13 @@ struct HexCheck {
   Index worst_hex = -1;
   Index worst_layer = -1;
   Vec3 worst_centroid = Vec3::Zero();
+  /// Per hex layer 0 .. L-1 (the rule: docs/SWEEP.md §5 "Layer quality").
+  std::vector<double> per_layer_min_sj, per_layer_mean_sj;
+  /// The end faces' own (planar) minimum scaled Jacobian: the source and the projected end face.
+  double source_face_min_planar_sj = 0.0, end_face_min_planar_sj = 0.0;
+  /// Every interior hex layer (1 .. L-2) has min SJ >= min(layer 0, layer L-1) - 0.02.
+  bool interior_layers_ok = true;
+  Index worst_interior_layer = -1;  ///< the interior layer of the lowest min, -1 when L < 3
 };
 
 struct SweepResult {
