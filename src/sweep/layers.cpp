@@ -127,9 +127,16 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
       rep.stage.method = std::string(to_string(m));
       std::vector<Vec2> x(n);
       switch (m) {
-        case LayersMethod::linear:
-          for (std::size_t j = 0; j < n; ++j) x[j] = (1.0 - t) * source.points[j] + t * end[j];
+        case LayersMethod::linear: {
+          // In the section's turning frame, as the linking sides are: each node moves on a straight
+          // line there, by equal steps for equal steps of t, so the twist folds nothing.
+          const Eigen::Matrix2d R = twist_rotation(path, t);
+          for (std::size_t j = 0; j < n; ++j) {
+            x[j] = (1.0 - t) * source.points[j] + t * projected[j];
+            if (path.twist_deg != 0.0) x[j] = R * x[j];
+          }
           break;
+        }
         case LayersMethod::affine_blend: {
           const Affine2 from_src = fit_affine(src_b, b);
           const Affine2 from_end = fit_affine(end_b, b);

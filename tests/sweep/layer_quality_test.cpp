@@ -186,6 +186,22 @@ TEST(LayerQuality, GmshTwistedDiskToSquareKeepsTheEndLayersQuality) {
   expect_rule(check_figures(gmsh_disk_to({square_loop(1.0)}, {}, 90.0), gmsh_options()));
 }
 
+// A twisted ring: the layers blend in the section's turning frame, so each node's lateral step is
+// the same from layer to layer and no interior layer is worse than both ends (on main the
+// two-sided affine blend put the worst hex in layer 8, 0.108, below both ends, 0.555 and 0.121).
+TEST(LayerQuality, GmshTwistedRingToSquareHasNoInteriorLayerWorseThanBothEnds) {
+  const SweepSpec s = gmsh_disk_to({square_loop(1.0), offset_hole}, {circle_loop(32, 0.4)}, 45.0);
+  const Figures f = check_figures(s, gmsh_options());
+  expect_rule(f);
+  const double ends = std::min(f.min.front(), f.min.back());
+  for (std::size_t k = 1; k + 1 < f.min.size(); ++k) EXPECT_GE(f.min[k], ends) << "layer " << k;
+  // and the chosen stack is no worse than the affine blend's
+  SweepSpec aff = s;
+  aff.layers_method = LayersMethod::affine_blend;
+  const Figures fa = check_figures(aff, gmsh_options());
+  EXPECT_GE(*std::min_element(f.min.begin(), f.min.end()), *std::min_element(fa.min.begin(), fa.min.end()));
+}
+
 // The rule can fail, and the report then says so: deform layers on the ring, each a deformation of
 // its own, end barely valid in the middle (on main: min SJ 0.072 in layer 7 against 0.186 at the end).
 TEST(LayerQuality, AViolationIsReportedNamingTheLayer) {

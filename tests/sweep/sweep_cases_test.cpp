@@ -231,17 +231,23 @@ TEST(SweepCases, TwistedCircleToSquare180) {
   SweepSpec s = extrude_spec(disk(), {square_loop(1.0)}, 3.0, 12, 180.0);
   const SweepResult r = sweep(s);
   check_common(s, r);
-  EXPECT_NE(r.layers_method, LayersMethod::linear);
-  // The linear blend folds the middle layers (interior does not turn with the sides).
+  // The linear blend runs in the section's turning frame (as the linking sides do), so the twist
+  // folds no layer; the two-sided affine blend does not either, and auto keeps the better hexes.
   SweepSpec lin = s;
   lin.layers_method = LayersMethod::linear;
   Sweeper sw(lin);
   const LayerStack& ls = sw.layers();
   Index folded = 0;
   for (const LayerReport& l : ls.reports) folded += l.stage.inverted_before;
-  EXPECT_GT(folded, 0);
-  // ... and untangling them still gives valid layers.
-  for (const LayerReport& l : ls.reports) EXPECT_EQ(l.stage.inverted_after, 0);
+  EXPECT_EQ(folded, 0);
+  SweepSpec aff = s;
+  aff.layers_method = LayersMethod::affine_blend;
+  const SweepResult ra = sweep(aff), rl = sw.run();
+  check_common(lin, rl);
+  EXPECT_GE(r.hexes.min_scaled_jacobian,
+            std::min(ra.hexes.min_scaled_jacobian, rl.hexes.min_scaled_jacobian));
+  EXPECT_NEAR(r.hexes.min_scaled_jacobian,
+              std::max(ra.hexes.min_scaled_jacobian, rl.hexes.min_scaled_jacobian), 1e-9);
 }
 
 TEST(SweepCases, LayerMethodsAllGiveValidTwistedSweeps) {
