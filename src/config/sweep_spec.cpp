@@ -423,7 +423,8 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
                 {"source_face_min_planar_sj", number(res.hexes.source_face_min_planar_sj)},
                 {"end_face_min_planar_sj", number(res.hexes.end_face_min_planar_sj)},
                 {"interior_layers_ok", res.hexes.interior_layers_ok},
-                {"worst_interior_layer", res.hexes.worst_interior_layer}};
+                {"worst_interior_layer", res.hexes.worst_interior_layer},
+                {"blend_skew", number(res.hexes.blend_skew)}};
   j["times"] = {{"read", number(ctx.read_seconds)},
                 {"meshing", number(res.times.meshing)},
                 {"correspondence", number(res.times.correspondence)},

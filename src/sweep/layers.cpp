@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 #include <rigidsweep/deform/affine_fit.hpp>
@@ -32,28 +33,44 @@ struct Attempt {
   double min_quality = 1.0;  // min planar scaled Jacobian over the interior layers
   double min_hex = 0.0;      // min hex scaled Jacobian over all hex layers (valid attempts only)
   bool hex_rule_ok = true;   // the interior hex layers keep the end layers' quality
+  double skew = 0.0;         // linear: the blend parameter u = t + skew·t(1 − t)
+  bool hex_done = false;     // min_hex and hex_rule_ok computed on every hex
 };
 
 // The hexes an attempt would give, layer by layer (as assemble_hexes() orients them): the choice
 // between blends is made on these, since the shear between layers costs as much as the planar shape.
-void hex_figures(Attempt& a, const PolyMesh2& source, const std::vector<Vec2>& end,
-                 std::span<const SectionFrame> frames) {
+// Only the source quads `columns` count when it is not empty; `column_min` (if given) gets each
+// quad's minimum over the layers.
+// assemble_hexes()'s orientation test: Σ ((b−a)×(c−a))·(a₁−a) over the first layer.
+double hex_orientation_sign(const PolyMesh2& source, const std::vector<Vec2>& end,
+                            std::span<const SectionFrame> frames, const Attempt& a) {
+  const std::vector<Vec2>& first = a.interior.empty() ? end : a.interior.front();
+  double sign = 0.0;
+  for (const Face& f : source.faces) {
+    const Vec3 p0 = frames[0].map(source.points[sz(f[0])]), p1 = frames[0].map(source.points[sz(f[1])]),
+               p2 = frames[0].map(source.points[sz(f[2])]), q0 = frames[1].map(first[sz(f[0])]);
+    sign += (p1 - p0).cross(p2 - p0).dot(q0 - p0);
+  }
+  return sign;
+}
+
+LayerHexQuality hex_figures(Attempt& a, const PolyMesh2& source, const std::vector<Vec2>& end,
+                            std::span<const SectionFrame> frames, std::span<const Index> columns = {},
+                            std::vector<double>* column_min = nullptr) {
   const std::size_t L = a.interior.size() + 1;
   const auto layer = [&](std::size_t k) -> const std::vector<Vec2>& {
     return k == 0 ? source.points : (k == L ? end : a.interior[k - 1]);
   };
-  double sign = 0.0;
-  for (const Face& f : source.faces) {
-    const Vec3 p0 = frames[0].map(source.points[sz(f[0])]), p1 = frames[0].map(source.points[sz(f[1])]),
-               p2 = frames[0].map(source.points[sz(f[2])]), q0 = frames[1].map(layer(1)[sz(f[0])]);
-    sign += (p1 - p0).cross(p2 - p0).dot(q0 - p0);
-  }
+  const double sign = hex_orientation_sign(source, end, frames, a);
+  const std::size_t m = columns.empty() ? source.faces.size() : columns.size();
   std::vector<double> sj;
   std::vector<Index> lay;
-  sj.reserve(source.faces.size() * L);
-  lay.reserve(source.faces.size() * L);
+  sj.reserve(m * L);
+  lay.reserve(m * L);
+  if (column_min) column_min->assign(m, 2.0);
   for (std::size_t k = 0; k < L; ++k)
-    for (const Face& f : source.faces) {
+    for (std::size_t c = 0; c < m; ++c) {
+      const Face& f = source.faces[columns.empty() ? c : sz(columns[c])];
       std::array<Vec3, 8> p;
       for (int i = 0; i < 4; ++i) {
         const Index v = f[sign < 0.0 ? (4 - i) % 4 : i];
@@ -62,10 +79,13 @@ void hex_figures(Attempt& a, const PolyMesh2& source, const std::vector<Vec2>& e
       }
       sj.push_back(hex_scaled_jacobian(p));
       lay.push_back(static_cast<Index>(k));
+      if (column_min) (*column_min)[c] = std::min((*column_min)[c], sj.back());
     }
   const LayerHexQuality q = layer_hex_quality(sj, lay);
   a.min_hex = *std::min_element(q.min_sj.begin(), q.min_sj.end());
   a.hex_rule_ok = q.interior_ok;
+  a.hex_done = true;
+  return q;
 }
 
 // Of two valid attempts, the one whose interior layers keep the ends' quality, then the higher
@@ -73,6 +93,18 @@ void hex_figures(Attempt& a, const PolyMesh2& source, const std::vector<Vec2>& e
 bool better(const Attempt& a, const Attempt& b) {
   if (a.hex_rule_ok != b.hex_rule_ok) return a.hex_rule_ok;
   return a.min_hex >= b.min_hex - 1e-9;
+}
+
+// `a` keeps the rule where `b` does not, or gains on the minimum hex by more than noise.
+bool strictly_better(const Attempt& a, const Attempt& b, double margin = 1e-6) {
+  if (a.hex_rule_ok != b.hex_rule_ok) return a.hex_rule_ok;
+  return a.min_hex > b.min_hex + margin;
+}
+
+double planar_min(const PolyMesh2& mesh, std::span<const Vec2> x) {
+  double q = 1.0;
+  for (const Face& f : mesh.faces) q = std::min(q, planar_scaled_jacobian(f, x));
+  return q;
 }
 
 }  // namespace
@@ -107,20 +139,26 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
     src_b[i] = source.points[sz(boundary[i])];
     end_b[i] = end[sz(boundary[i])];
   }
-  auto layer_boundary = [&](double t) {
+  // The linking sides at t, their nodes blended by u (u = t: linking_side_point, to the bit).
+  auto layer_boundary = [&](double t, double u) {
     std::vector<Vec2> b(nb);
-    for (std::size_t i = 0; i < nb; ++i) b[i] = linking_side_point(path, src_b[i], boundary_targets[i], t);
+    const Eigen::Matrix2d R = twist_rotation(path, t);
+    for (std::size_t i = 0; i < nb; ++i)
+      b[i] = u == t ? linking_side_point(path, src_b[i], boundary_targets[i], t)
+                    : Vec2(R * Vec2((1.0 - u) * src_b[i] + u * boundary_targets[i]));
     return b;
   };
 
   std::optional<Deformer> deformer;
-  auto run = [&](LayersMethod m) {
+  auto run = [&](LayersMethod m, double skew = 0.0) {
     Attempt a;
     a.method = m;
+    a.skew = skew;
     for (std::size_t k = 1; k < L; ++k) {
       const double t0 = now_seconds();
       const double t = out.t[k];
-      const std::vector<Vec2> b = layer_boundary(t);
+      const double u = skew == 0.0 ? t : t + skew * t * (1.0 - t);
+      const std::vector<Vec2> b = layer_boundary(t, u);
       LayerReport rep;
       rep.layer = static_cast<Index>(k);
       rep.t = t;
@@ -132,7 +170,7 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
           // line there, by equal steps for equal steps of t, so the twist folds nothing.
           const Eigen::Matrix2d R = twist_rotation(path, t);
           for (std::size_t j = 0; j < n; ++j) {
-            x[j] = (1.0 - t) * source.points[j] + t * projected[j];
+            x[j] = (1.0 - u) * source.points[j] + u * projected[j];
             if (path.twist_deg != 0.0) x[j] = R * x[j];
           }
           break;
@@ -183,19 +221,128 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
     return a;
   };
 
+  const std::vector<SectionFrame> frames = path_frames(path, out.t);
+  // The linear blend with its lateral motion shifted towards the end face that can afford it: a hex
+  // corner of planar SJ q on a vertical edge tilted by d over h has SJ about q·h/sqrt(h² + d²), and
+  // equal steps of t give every layer the same tilt, so the worse end face (usually the projected
+  // one) loses as much as the better. u = t + skew·t(1 − t) (monotone for |skew| < 1) moves
+  // steps from one end to the other; the skew maximises the minimum hex SJ (the interior rule
+  // first), and stays 0 unless that gains. Measured on the columns that matter (the worst and the
+  // most sheared source quads), then confirmed on every hex.
+  auto skewed_linear = [&]() {
+    Attempt base = run(LayersMethod::linear);
+    if (base.inverted != 0 || L < 3) return base;
+    std::vector<double> column_min;
+    const LayerHexQuality q0 = hex_figures(base, source, end, frames, {}, &column_min);
+    // Only a difference between the end layers can be traded, the worse end says which way, and
+    // its hexes can at best reach its face's own planar minimum: skip what cannot gain.
+    const double first = q0.min_sj.front(), last = q0.min_sj.back();
+    if (std::abs(first - last) < 0.005 || std::min(first, last) > base.min_hex + 0.005) return base;
+    const double direction = last < first ? 1.0 : -1.0;
+    const double face = last < first ? planar_min(source, end) : planar_min(source, source.points);
+    if (face - std::min(first, last) < 0.002) return base;
+    // The columns that matter: all of them on small meshes, else the worst and the most sheared.
+    std::vector<Index> columns;
+    const std::size_t m = source.faces.size();
+    if (m <= 2000) {
+      for (std::size_t c = 0; c < m; ++c) columns.push_back(static_cast<Index>(c));
+    } else {
+      const std::size_t keep = std::min<std::size_t>(m, 500);
+      std::vector<Index> order(m);
+      for (std::size_t c = 0; c < m; ++c) order[c] = static_cast<Index>(c);
+      const auto top = order.begin() + static_cast<std::ptrdiff_t>(keep);
+      std::partial_sort(order.begin(), top, order.end(),
+                        [&](Index a, Index b) { return column_min[sz(a)] < column_min[sz(b)]; });
+      columns.assign(order.begin(), top);
+      std::vector<double> motion(m, 0.0);
+      for (std::size_t c = 0; c < m; ++c)
+        for (int i = 0; i < 4; ++i) {
+          const Index v = source.faces[c][i];
+          motion[c] = std::max(motion[c], (projected[sz(v)] - source.points[sz(v)]).norm());
+        }
+      std::partial_sort(order.begin(), top, order.end(),
+                        [&](Index a, Index b) { return motion[sz(a)] > motion[sz(b)]; });
+      columns.insert(columns.end(), order.begin(), top);
+      std::sort(columns.begin(), columns.end());
+      columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+    }
+    // A trial places only these columns' nodes (the same formula as run()), and scores the rule
+    // and the minimum over them.
+    std::vector<Eigen::Matrix2d> rot(L + 1);
+    for (std::size_t k = 0; k <= L; ++k) rot[k] = twist_rotation(path, out.t[k]);
+    const bool flip = hex_orientation_sign(source, end, frames, base) < 0.0;
+    auto trial = [&](double skew) {
+      std::vector<std::vector<Vec3>> xs(L + 1);
+      std::vector<double> sj;
+      std::vector<Index> lay;
+      const auto node = [&](std::size_t k, Index v) {
+        if (k == 0) return frames[0].map(source.points[sz(v)]);
+        if (k == L) return frames[L].map(end[sz(v)]);
+        const double t = out.t[k], u = t + skew * t * (1.0 - t);
+        return frames[k].map(rot[k] * Vec2((1.0 - u) * source.points[sz(v)] + u * projected[sz(v)]));
+      };
+      for (std::size_t k = 0; k < L; ++k)
+        for (Index c : columns) {
+          const Face& f = source.faces[sz(c)];
+          std::array<Vec3, 8> p;
+          for (int i = 0; i < 4; ++i) {
+            const Index v = f[flip ? (4 - i) % 4 : i];
+            p[sz(i)] = node(k, v);
+            p[sz(i + 4)] = node(k + 1, v);
+          }
+          sj.push_back(hex_scaled_jacobian(p));
+          lay.push_back(static_cast<Index>(k));
+        }
+      const LayerHexQuality q = layer_hex_quality(sj, lay);
+      Attempt a;
+      a.skew = skew;
+      a.min_hex = *std::min_element(q.min_sj.begin(), q.min_sj.end());
+      a.hex_rule_ok = q.interior_ok;
+      return a;
+    };
+    // Golden-section search of the skew in [0, 0.95] on the worse end's side.
+    Attempt best = trial(0.0);
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double lo = 0.0, hi = 0.95;
+    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    Attempt a1 = trial(direction * x1), a2 = trial(direction * x2);
+    for (int it = 0; it < 5; ++it) {
+      if (strictly_better(a2, a1)) {
+        lo = x1;
+        x1 = x2;
+        a1 = a2;
+        x2 = lo + g * (hi - lo);
+        a2 = trial(direction * x2);
+      } else {
+        hi = x2;
+        x2 = x1;
+        a2 = a1;
+        x1 = hi - g * (hi - lo);
+        a1 = trial(direction * x1);
+      }
+    }
+    for (Attempt* a : {&a1, &a2})
+      if (strictly_better(*a, best, 1e-3)) best = *a;
+    if (best.skew == 0.0) return base;
+    // Confirmed on every hex of a full run.
+    Attempt skewed = run(LayersMethod::linear, best.skew);
+    if (skewed.inverted != 0) return base;
+    hex_figures(skewed, source, end, frames);
+    return strictly_better(skewed, base) ? skewed : base;
+  };
+
   Attempt chosen;
   if (method != LayersMethod::automatic) {
     out.tried.push_back(method);
-    chosen = run(method);
+    chosen = method == LayersMethod::linear ? skewed_linear() : run(method);
   } else {
     // The two blends cost next to nothing: run both and keep the better valid one (a linear
     // blend that stays valid can still shear a twisted sweep badly). Deform only if both fold.
-    Attempt lin = run(LayersMethod::linear);
+    Attempt lin = skewed_linear();
     Attempt aff = run(LayersMethod::affine_blend);
     out.tried = {LayersMethod::linear, LayersMethod::affine_blend};
     if (lin.inverted == 0 && aff.inverted == 0) {
-      const auto frames = path_frames(path, out.t);
-      hex_figures(lin, source, end, frames);
+      if (!lin.hex_done) hex_figures(lin, source, end, frames);
       hex_figures(aff, source, end, frames);
       chosen = better(lin, aff) ? std::move(lin) : std::move(aff);
     } else if (lin.inverted == 0)
@@ -212,6 +359,7 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
     }
   }
   out.method = chosen.method;
+  out.skew = chosen.skew;
   // Whatever is still inverted is untangled layer by layer, the boundary fixed.
   for (std::size_t k = 0; k < chosen.interior.size(); ++k) {
     LayerReport& rep = chosen.reports[k];

@@ -195,6 +195,7 @@ SweepResult Sweeper::run() {
     c.per_layer_mean_sj = lq.mean_sj;
     c.interior_layers_ok = lq.interior_ok;
     c.worst_interior_layer = lq.worst_interior_layer;
+    c.blend_skew = s.layers->skew;
     const auto planar_min = [&](std::span<const Vec2> x) {
       double q = 1.0;
       for (const Face& f : s.source->faces) q = std::min(q, planar_scaled_jacobian(f, x));

@@ -186,6 +186,33 @@ TEST(LayerQuality, GmshTwistedDiskToSquareKeepsTheEndLayersQuality) {
   expect_rule(check_figures(gmsh_disk_to({square_loop(1.0)}, {}, 90.0), gmsh_options()));
 }
 
+// The hexes reach the end face's own planar quality: a hex corner of planar SJ q on an edge tilted
+// by d over h has SJ about q·h/sqrt(h² + d²), so the last layer cannot beat the end face (checked),
+// and equal steps of t cost it the tilt (on main: 0.392 against the end face's 0.409 on the disk,
+// 0.209 against 0.228 on the star); the skewed blend moves the steps to the source's side.
+TEST(LayerQuality, GmshSweepsReachTheEndFacesPlanarQuality) {
+  const std::vector<Loop2> star = {{{6.123233995736766e-17, 1.0},
+                                    {-0.2938926261462365, 0.4045084971874737},
+                                    {-0.9510565162951535, 0.3090169943749475},
+                                    {-0.4755282581475768, -0.15450849718747364},
+                                    {-0.5877852522924732, -0.8090169943749473},
+                                    {-9.184850993605148e-17, -0.5},
+                                    {0.5877852522924729, -0.8090169943749476},
+                                    {0.47552825814757677, -0.1545084971874738},
+                                    {0.9510565162951536, 0.3090169943749472},
+                                    {0.2938926261462367, 0.4045084971874736}}};
+  for (const auto& target : {std::vector<Loop2>{square_loop(1.0)}, star}) {
+    const SweepResult r = sweep(gmsh_disk_to(target), gmsh_options());
+    const HexCheck& c = r.hexes;
+    ASSERT_FALSE(c.per_layer_min_sj.empty());
+    EXPECT_LE(c.per_layer_min_sj.back(), c.end_face_min_planar_sj + 1e-12);
+    EXPECT_LE(c.per_layer_min_sj.front(), c.source_face_min_planar_sj + 1e-12);
+    EXPECT_GE(c.min_scaled_jacobian, c.end_face_min_planar_sj - 0.005)
+        << "the blend's shear costs the last layer " << c.end_face_min_planar_sj - c.min_scaled_jacobian;
+    EXPECT_TRUE(c.interior_layers_ok);
+  }
+}
+
 // A twisted ring: the layers blend in the section's turning frame, so each node's lateral step is
 // the same from layer to layer and no interior layer is worse than both ends (on main the
 // two-sided affine blend put the worst hex in layer 8, 0.108, below both ends, 0.555 and 0.121).

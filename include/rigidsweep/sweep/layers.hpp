@@ -20,6 +20,9 @@ struct LayerStack {
   LayersMethod method = LayersMethod::linear;  ///< the method used (never automatic)
   std::vector<LayersMethod> tried;             ///< the methods run, in order
   std::vector<LayerReport> reports;            ///< interior layers of `method`
+  /// linear: node j of layer k blends by u = t + skew·t(1 − t) between the source and the end face
+  /// (0: u = t); chosen to maximise the minimum hex scaled Jacobian (docs/SWEEP.md §5).
+  double skew = 0.0;
   double seconds = 0.0;
 };
 
@@ -29,8 +32,10 @@ Vec2 linking_side_point(const PathSpec& path, const Vec2& source, const Vec2& ta
 /// Builds every layer. `projected` is the end face before the twist (ProjectionResult::positions).
 /// `deform` configures the `deform` method (hard handles, Reference::affine except for laplace;
 /// affine / siiv / igarashi become paper).
-/// automatic runs linear and affine_blend (both cost O(n) per layer) and keeps the valid one with
-/// the higher minimum planar scaled Jacobian (linear on ties); if both leave a layer inverted it
+/// linear blends in the section's turning frame, with the skew (LayerStack::skew) that maximises
+/// the minimum hex scaled Jacobian. automatic runs linear and affine_blend (both cost O(n) per
+/// layer) and keeps the valid one whose hexes keep the interior-layer rule (layer_hex_quality),
+/// then the higher minimum hex scaled Jacobian (linear on ties); if both leave a layer inverted it
 /// runs deform, and keeps whichever of the three inverted least. Whatever is still inverted is
 /// untangled (boundary fixed).
 /// \throw NoValidResultError naming the layer and element if a layer cannot be made valid

@@ -52,6 +52,7 @@ struct HexCheck {
   /// Every interior hex layer (1 .. L-2) has min SJ >= min(layer 0, layer L-1) - 0.02.
   bool interior_layers_ok = true;
   Index worst_interior_layer = -1;  ///< the interior layer of the lowest min, -1 when L < 3
+  double blend_skew = 0.0;          ///< LayerStack::skew of the layers checked
 };
 
 struct SweepResult {
