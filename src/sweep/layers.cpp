@@ -321,9 +321,26 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
         a1 = trial(direction * x1);
       }
     }
+    const Attempt none = best;
     for (Attempt* a : {&a1, &a2})
-      if (strictly_better(*a, best, 1e-3)) best = *a;
+      if (strictly_better(*a, best, 5e-3)) best = *a;
     if (best.skew == 0.0) return base;
+    // The skew tilts the source's side more and lowers the mean: take the smallest one that keeps
+    // nine tenths of the gain in the minimum.
+    {
+      const double want = none.min_hex + 0.9 * (best.min_hex - none.min_hex);
+      double lo_s = 0.0, hi_s = std::abs(best.skew);
+      for (int it = 0; it < 5; ++it) {
+        const double mid = 0.5 * (lo_s + hi_s);
+        Attempt a = trial(direction * mid);
+        if (a.hex_rule_ok && a.min_hex >= want) {
+          hi_s = mid;
+          best = std::move(a);
+        } else {
+          lo_s = mid;
+        }
+      }
+    }
     // Confirmed on every hex of a full run.
     Attempt skewed = run(LayersMethod::linear, best.skew);
     if (skewed.inverted != 0) return base;
