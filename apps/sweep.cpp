@@ -240,7 +240,10 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     spec.file = a.spec;
   auto given = [&](const char* name) { return sub.count(name) > 0; };
   if (given("--projection")) spec.projection = parse_projection_method(a.projection);
-  if (a.no_optimize) spec.shape.optimize = false;
+  if (a.no_optimize) {
+    spec.shape.optimize = false;
+    spec.untangle.shape_optimize = false;
+  }
   if (a.no_slide) spec.shape.options.slide_boundary = false;
   if (given("--layers")) {
     if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
@@ -367,7 +370,10 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   auto given = [&](const char* name) { return sub.count(name) > 0; };
   if (given("--projection")) spec.projection = parse_projection_method(a.projection);
   if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
-  if (a.no_optimize) spec.shape.optimize = false;
+  if (a.no_optimize) {
+    spec.shape.optimize = false;
+    spec.untangle.shape_optimize = false;
+  }
   if (a.no_slide) spec.shape.options.slide_boundary = false;
   if (given("--layers")) {
     if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
@@ -454,7 +460,9 @@ void add_sweep_command(CLI::App& app) {
   sub->add_option("--twist", args->twist_deg, "Twist of the section along the path, degrees")->group(group);
   sub->add_flag(
          "--no-optimize", args->no_optimize,
-         "Skip the shape optimisation after the projection (the spec's \"shape\": {\"optimize\": false})")
+         "Skip every shape optimisation: of the meshed source, of the end face after the projection and "
+                "after untangling (the spec's \"shape\": {\"optimize\": false} and \"untangle\": "
+                "{\"shape_optimize\": false})")
       ->group(group);
   sub->add_flag(
          "--no-slide", args->no_slide,

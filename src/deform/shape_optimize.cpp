@@ -27,6 +27,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMeanWeight = 1e-3;
 /// Smallest compass step, relative to the first (a quarter of the shortest edge).
 constexpr double kMinStep = 1e-3;
+/// Objective evaluations per vertex visit.
+constexpr int kMaxEvals = 120;
 
 /// A closed polyline by arc length.
 struct Curve {
@@ -178,6 +180,7 @@ public:
       if (k == Kind::slide) ++r.sliding_vertices;
     }
     double prev_min = r.min_sj_before;
+    int stalled = 0;
     std::vector<char> active(sz(mesh_.n_vertices()), 0);
     std::vector<Index> order;
     for (int pass = 0; pass < opt_.max_passes && r.optimised_vertices > 0; ++pass) {
@@ -211,7 +214,10 @@ public:
       measure(mn, mean, nullptr);
       const double gain = mn - prev_min;
       prev_min = mn;
-      if (pass + 1 >= opt_.min_passes && gain < opt_.tolerance) break;
+      // The minimum can stall for a pass while its neighbourhood still moves towards a better
+      // arrangement: stop after three passes without gain.
+      stalled = gain < opt_.tolerance ? stalled + 1 : 0;
+      if (pass + 1 >= opt_.min_passes && stalled >= 3) break;
     }
     measure(r.min_sj_after, r.mean_sj_after, &r.worst_element);
     r.min_edge_ratio = 1.0;
@@ -321,7 +327,7 @@ private:
     // Directions turned by half a step every other round: a max-min objective has kinks where a
     // fixed set of eight directions can all fail.
     bool turned = false;
-    while (h >= h_min && evals < 400) {
+    while (h >= h_min && evals < kMaxEvals) {
       const Eigen::Rotation2Dd rot(turned ? 0.125 * 3.141592653589793 : 0.0);
       double best = score(cur);
       Vec2 best_p = x_[sz(v)];

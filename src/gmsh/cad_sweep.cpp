@@ -12,7 +12,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <rigidsweep/deform/shape_optimize.hpp>
 #include <rigidsweep/error.hpp>
+#include <rigidsweep/mesh/topology.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
 #include <rigidsweep/quality/planar.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
@@ -314,6 +316,7 @@ private:
   }
 
   void mesh_sources(const std::vector<int>& faces, double size);
+  void optimise_cap(int face, const CapMesh& cap);
   void side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers);
   void linking_grid(const LinkingFace& l, Index L, const std::string& vol);
   void sweep_volume(std::size_t vi);
@@ -411,8 +414,51 @@ void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
       }
       cap.quads.push_back(q);
     }
+    if (spec_.shape.optimize) optimise_cap(f, cap);
     caps_[f] = std::move(cap);
   }
+}
+
+void CadSweeper::optimise_cap(int face, const CapMesh& cap) {
+  // Gmsh's quads are the source of every volume that sweeps from this face, and its worst ones
+  // bound the hexes: raise them (interior nodes only: the boundary is shared with the curves and
+  // linking faces) where the face is planar, before any volume uses it.
+  std::vector<Vec3> p3;
+  for (Index g : cap.nodes) p3.push_back(nodes_.x[sz(g)]);
+  const Frame fr = plane_frame(p3, Vec3::UnitZ());
+  double off = 0.0, extent = 0.0;
+  for (const Vec3& p : p3) {
+    off = std::max(off, std::abs((p - fr.o).dot(fr.n)));
+    extent = std::max(extent, (p - fr.o).norm());
+  }
+  if (!(off <= 1e-9 * extent)) return;
+  PolyMesh2 flat;
+  for (const Vec3& p : p3) flat.points.push_back(fr.to2(p));
+  Index negative = 0;
+  for (const Quad& q : cap.quads) {
+    const Face f = Face::quad(q[0], q[1], q[2], q[3]);
+    flat.faces.push_back(f);
+    if (signed_area(f, flat.points) < 0.0) ++negative;
+  }
+  if (negative == static_cast<Index>(cap.quads.size()))
+    for (Face& f : flat.faces) f = Face::quad(f[0], f[3], f[2], f[1]);
+  else if (negative > 0)
+    return;
+  for (const Face& f : flat.faces)
+    if (!is_valid_element(f, flat.points)) return;
+  const MeshTopology topo = build_topology(flat);
+  std::vector<Index> fixed;
+  for (Index v = 0; v < flat.n_vertices(); ++v)
+    if (topo.is_boundary_vertex[sz(v)]) fixed.push_back(v);
+  ShapeOptions o = spec_.shape.options;
+  o.rest_level = false;  // the mesh is its own rest shape: judge it absolutely
+  std::vector<Vec2> x = flat.points;
+  const ShapeResult r = optimize_shape(flat, x, fixed, {}, o);
+  if (r.moves == 0) return;
+  for (std::size_t k = 0; k < x.size(); ++k)
+    if (x[k] != flat.points[k]) nodes_.x[sz(cap.nodes[k])] = fr.to3(x[k]);
+  res_.notes.push_back(fmt::format("source face {}: Gmsh's quads shape-optimised, min planar SJ {:.3f} -> {:.3f}",
+                                   face, r.min_sj_before, r.min_sj_after));
 }
 
 void CadSweeper::side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers) {

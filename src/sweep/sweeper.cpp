@@ -82,6 +82,20 @@ struct Sweeper::Impl {
     if (t.n_components != 1)
       throw InvalidInputError(fmt::format(
           "the source face has {} connected parts; sweep one connected section at a time", t.n_components));
+    if (!spec.source.mesh && spec.shape.optimize && inverted_elements(m, m.points).empty()) {
+      // The mesher's quads are ours to improve (a given mesh is not): their worst bound every hex
+      // of the first layer. Interior nodes only: the boundary nodes lie on the user's outline.
+      std::vector<Index> fixed;
+      for (Index v = 0; v < m.n_vertices(); ++v)
+        if (t.is_boundary_vertex[sz(v)]) fixed.push_back(v);
+      ShapeOptions o = spec.shape.options;
+      o.rest_level = false;
+      std::vector<Vec2> x = m.points;
+      const ShapeResult r = optimize_shape(m, x, fixed, {}, o);
+      m.points = std::move(x);
+      notes.push_back(fmt::format("source quads shape-optimised: min planar SJ {:.3f} -> {:.3f} ({:.3f} s)",
+                                  r.min_sj_before, r.min_sj_after, r.seconds));
+    }
     source = std::move(m);
     topo = std::move(t);
     check_axis();
@@ -213,17 +227,21 @@ void fill_ceiling(const PolyMesh2& source, const MeshTopology& topo, const Corre
     return;
   }
   c.min_hex_sj = r.hexes.min_scaled_jacobian;
-  c.within = c.min_hex_sj >= c.bound - 0.05;
+  // The rule: the hexes within 0.05 of the worst corner's ceiling, or a reason.
+  c.within = c.min_hex_sj >= c.worst_corner_ceiling - 0.05;
   if (c.within) return;
-  if (c.end_face_min_sj < c.bound - 0.05)
+  if (c.source_min_sj < c.worst_corner_ceiling - 0.05 && c.source_min_sj - 0.05 <= c.min_hex_sj)
+    c.reason = fmt::format(
+        "the source face's own worst quad {} (planar scaled Jacobian {:.3f}) bounds the layers next to it",
+        ws, c.source_min_sj);
+  else if (c.end_face_min_sj < c.bound - 0.05)
     c.reason = fmt::format(
         "the end face's worst element {} (planar scaled Jacobian {:.3f}) is below what the corners allow "
         "({:.3f}): the projection and the shape optimisation stopped short of it there",
         we, c.end_face_min_sj, c.bound);
   else
     c.reason = fmt::format(
-        "both end faces reach {:.3f} or better, but hex {} (layer {}) has {:.3f}: its side edges lean "
-        "between "
+        "both end faces reach {:.3f} or better, but hex {} (layer {}) has {:.3f}: its side edges lean between "
         "the layers (the section changes faster than the sweep advances); a longer path or more layers "
         "near the change lowers the lean",
         std::min(c.end_face_min_sj, c.source_min_sj), r.hexes.worst_hex, r.hexes.worst_layer, c.min_hex_sj);

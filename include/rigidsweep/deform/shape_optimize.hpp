@@ -28,7 +28,8 @@ struct ShapeOptions {
   /// face differ from the source where they were alike (a twisted copy would lose its layers'
   /// quality).
   bool rest_level = true;
-  /// Stop when a pass raised the minimum by less than this (after at least `min_passes`).
+  /// Stop when three passes in a row raised the minimum by less than this (after at least
+  /// `min_passes`).
   double tolerance = 1e-4;
   int min_passes = 4;
   /// No edge at a moved vertex becomes shorter than this fraction of its length at the start

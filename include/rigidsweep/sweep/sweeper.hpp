@@ -71,7 +71,7 @@ struct QualityCeiling {
   double end_face_min_sj = 1.0;       ///< the projected end face's min planar SJ
   double min_hex_sj = 0.0;            ///< the check's minimum (0 when not checked)
   double bound = 1.0;                 ///< min(worst_corner_ceiling, source_min_sj)
-  bool within = true;                 ///< min_hex_sj >= bound - 0.05
+  bool within = true;                 ///< min_hex_sj >= worst_corner_ceiling - 0.05
   std::string reason;                 ///< why not, when !within
 };
 
