@@ -5,3 +5,23 @@ if(TARGET rigidsweep_cli)
             $<TARGET_FILE:rigidsweep_cli> ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_BINARY_DIR}/cli_roundtrip)
   set_tests_properties(sweep.cli_roundtrip PROPERTIES TIMEOUT 300)
 endif()
+
+# Issue 15's quality cases (examples/quality): thresholds, ceilings, sliding boundary nodes; one
+# ctest entry sweep.quality.<case> per case that quality_cases_test.py --list names.
+if(TARGET rigidsweep_cli)
+  execute_process(
+    COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/quality_cases_test.py --cli none
+            --examples ${PROJECT_SOURCE_DIR}/examples/quality --list
+    OUTPUT_VARIABLE quality_cases RESULT_VARIABLE rc OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(rc EQUAL 0)
+    string(REPLACE "\n" ";" quality_cases "${quality_cases}")
+    foreach(c IN LISTS quality_cases)
+      add_test(NAME sweep.quality.${c}
+        COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/quality_cases_test.py
+                --cli $<TARGET_FILE:rigidsweep_cli> --examples ${PROJECT_SOURCE_DIR}/examples/quality ${c})
+      set_tests_properties(sweep.quality.${c} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
+    endforeach()
+  else()
+    message(WARNING "quality_cases_test.py --list failed (${rc}); its tests are not registered")
+  endif()
+endif()
