@@ -89,11 +89,16 @@ def run(name, flags):
         return None, p.stderr.strip()
     r = json.load(open(rep))
     shape = r["projection"].get("shape") or {}
-    return {"total": wall, "projection": r["times"]["projection"], "shape": shape.get("seconds", 0.0),
+    nan = float("nan")  # no stage (a build before it, or --no-optimize)
+    ran = bool(shape.get("ran"))
+    return {"total": wall, "projection": r["times"]["projection"], "shape": shape.get("seconds", 0.0) if ran else nan,
             "before": shape.get("min_sj_before", r["projection"]["min_planar_scaled_jacobian"]),
-            "after": shape.get("min_sj_after", r["projection"]["min_planar_scaled_jacobian"]),
-            "hex": r["hexes"]["min_scaled_jacobian"], "hexes": r["hexes"]["hexes"],
-            "ran": shape.get("ran", False)}, ""
+            "after": shape.get("min_sj_after", nan) if ran else nan,
+            "hex": r["hexes"]["min_scaled_jacobian"], "hexes": r["hexes"]["hexes"]}, ""
+
+
+def fmt(x, spec):
+    return "—" if math.isnan(x) else format(x, spec)
 
 
 print("| case | hexes | run | whole process s | projection s | shape stage s | end face min SJ before | after | hex min SJ | total / --no-optimize |")
@@ -112,13 +117,13 @@ for name in cases:
                 note = err
                 continue
             runs[label].append(res)
-    med = {label: {k: statistics.median(r[k] for r in rs) for k in rs[0] if k != "ran"}
+    med = {label: {k: statistics.median(r[k] for r in rs) for k in rs[0]}
            for label, rs in runs.items() if rs}
     for label, m in med.items():
         ratio = (f"{m['total'] / med['--no-optimize']['total']:.2f}" if label == "defaults" and "--no-optimize" in med
                  else "")
         print(f"| {name} | {int(m['hexes']):,} | {label} | {m['total']:.2f} | {m['projection']:.3f} | "
-              f"{m['shape']:.3f} | {m['before']:.4f} | {m['after']:.4f} | {m['hex']:.4f} | {ratio} |", flush=True)
+              f"{fmt(m['shape'], '.3f')} | {m['before']:.4f} | {fmt(m['after'], '.4f')} | {m['hex']:.4f} | {ratio} |", flush=True)
     if note:
         print(f"| {name} | | --no-optimize | not run: {note.splitlines()[0][:80]} | | | | | | |", flush=True)
 EOF
