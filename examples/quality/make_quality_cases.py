@@ -81,9 +81,9 @@ CASES = {
         spec={"source": disk_source(), "target": {"loops": [SQUARE]}, "path": extrude()},
         threshold=0.65, ceiling=S45, what="unstructured disk -> square (4 corners of 90 deg, k = 2)"),
     "disk_rectangle": dict(
-        spec={"source": disk_source(), "target": {"loops": [[[-1.5, -0.75], [1.5, -0.75], [1.5, 0.75],
-                                                              [-1.5, 0.75]]]}, "path": extrude()},
-        threshold=0.65, ceiling=S45, what="unstructured disk -> rectangle 2:1 (90 deg, k = 2)"),
+        spec={"source": disk_source(), "target": {"loops": [[[-1.25, -0.625], [1.25, -0.625], [1.25, 0.625],
+                                                              [-1.25, 0.625]]]}, "path": extrude()},
+        threshold=0.65, ceiling=S45, what="unstructured disk -> rectangle 2:1 of about the disk's area (2.5 x 1.25; 90 deg, k = 2)"),
     "disk_rounded_square": dict(
         spec={"source": disk_source(), "target": {"loops": [rounded_square(1.0, 0.3, 8)]}, "path": extrude()},
         threshold=0.65, ceiling=1.0,
