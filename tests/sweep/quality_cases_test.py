@@ -16,8 +16,8 @@ and with --no-slide. Asserted, from the report and recomputed from the written .
 - every boundary node of the end face lies on its target loop to 1e-12 of the outline's diagonal,
   the target corners carry a node exactly, the nodes keep their order along each loop, and no
   boundary edge is shorter than a quarter of its length with --no-optimize;
-- --no-optimize reproduces the sweep before the shape stage existed (BASELINE below; where the
-  untangler ran, with its own shape optimisation, untangle.shape_optimize, off as well);
+- --no-optimize reproduces the end face of the sweep before the shape stage existed (BASELINE
+  below; where the untangler ran, with its own shape optimisation, untangle.shape_optimize, off);
 - --no-slide moves no boundary node.
 The impossible cases exit non-zero naming the element (or loop) and write nothing.
 A CLI built without Gmsh skips the cases meshed by `source.loops` (exit 77).
@@ -37,17 +37,19 @@ import tempfile
 
 SKIP = 77  # ctest SKIP_RETURN_CODE
 
-# Hex min SJ of each case before the shape stage: measured on main at b2efe9b (2026-12-18) with
-#   rigidsweep sweep examples/quality/NAME.json -o NAME.vtu --report NAME.rep.json
-# (then the defaults; the stage did not exist). `--no-optimize` must reproduce them (1e-9): a
-# regression anchor, not a goal.
+# Each case before issue 15: (the projected end face's min planar SJ, the hexes' min SJ), measured
+# on main at b2efe9b (2026-12-18) with
+#   rigidsweep sweep examples/quality/NAME.json -o NAME.msh --report NAME.rep.json
+# (projection.min_planar_scaled_jacobian, hexes.min_scaled_jacobian). `--no-optimize` must give
+# the same end face (1e-9): a regression anchor, not a goal. The hexes' figure is not comparable any
+# more (issue 15's interior layers changed them) and only printed.
 BASELINE = {
-    "disk_square": 0.3916508090193679,
-    "disk_rectangle": 0.3871560060855611,
-    "disk_rounded_square": 0.5256596329824146,
-    "ring_square": 0.18561011923766096,
-    "disk_star": 0.20886919617045244,
-    "rect_trapezoid_revolve": 0.9184258526496667,
+    "disk_square": (0.4094284810562309, 0.3916508090193679),
+    "disk_rectangle": (0.3953228144746488, 0.3871560060855611),
+    "disk_rounded_square": (0.5391307370047477, 0.5256596329824146),
+    "ring_square": (0.18996283590511892, 0.18561011923766096),
+    "disk_star": (0.22837460291249012, 0.20886919617045244),
+    "rect_trapezoid_revolve": (0.9271838545667869, 0.9184258526496667),
 }
 # The impossible boundaries: exit code and what the message must name. A target hole outside the
 # outer loop is a malformed outline, refused while the spec is read (InvalidInputError, exit 1,
@@ -303,14 +305,16 @@ def run_quality_case(ctx, name, case, f):
                 json.dump(old, out)
             anchor, how = Run(ctx, name + "_old", "", "--no-optimize", ext="msh", read=False), "--no-optimize, untangle.shape_optimize false"
         if f.check(anchor.ok, f"{how}: the run failed (exit {anchor.rc}): {anchor.err}"):
-            m = anchor.report["hexes"]["min_scaled_jacobian"]
-            f.check(abs(m - BASELINE[name]) <= 1e-9, f"{how}: hex min SJ {m!r} differs from the baseline {BASELINE[name]!r}")
+            m = anchor.report["projection"]["min_planar_scaled_jacobian"]
+            f.check(abs(m - BASELINE[name][0]) <= 1e-9,
+                    f"{how}: the end face's min planar SJ {m!r} differs from the baseline {BASELINE[name][0]!r}")
 
     if not f.check(opt.ok, f"default run failed (exit {opt.rc}): {opt.err}"):
         return 1
     r = opt.report
     print(f"{name}: hex min SJ {r['hexes']['min_scaled_jacobian']:.4f} (threshold {case['threshold']}, "
-          f"before the stage {BASELINE[name]:.4f})")
+          f"before issue 15 {BASELINE[name][1]:.4f}; with --no-optimize {noopt.report['hexes']['min_scaled_jacobian']:.4f})"
+          if noopt.ok else f"{name}: hex min SJ {r['hexes']['min_scaled_jacobian']:.4f}")
 
     # Hexes: recomputed SJ, inverted, threshold.
     hexes = next(c.data for c in opt.mesh.cells if c.type == "hexahedron")
