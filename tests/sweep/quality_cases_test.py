@@ -457,11 +457,11 @@ def run_quality_case(ctx, name, case, f):
             return float(np.min(lo / lr))
 
         ratio = edge_ratio([(u, loop[(i + 1) % len(loop)]) for loop in ef.loops for i, u in enumerate(loop)])
-        f.check(ratio >= 0.25, f"a boundary edge shrank to {ratio:.3f} of its length with --no-optimize")
+        f.check(ratio >= 0.25, f"a boundary edge shrank to {ratio:.3f} of its length in the --no-optimize run")
         all_edges = np.unique(np.sort(np.concatenate([ef.quads[:, [k, (k + 1) % 4]] for k in range(4)]), axis=1),
                               axis=0)
         ratio_all = edge_ratio(all_edges)
-        f.check(ratio_all >= 0.25 - 1e-12, f"an edge shrank to {ratio_all:.3f} of its length with --no-optimize")
+        f.check(ratio_all >= 0.25 - 1e-12, f"an edge shrank to {ratio_all:.3f} of its length in the --no-optimize run")
         # The report's ratio is over every edge at a moved node (the shape stage's own floor).
         if isinstance(shape, dict):
             f.check(abs(shape.get("min_edge_ratio", -1) - ratio_all) <= 1e-9,
