@@ -242,6 +242,7 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
   if (given("--projection")) spec.projection = parse_projection_method(a.projection);
   if (a.no_optimize) {
     spec.shape.optimize = false;
+    spec.shape.source = false;
     spec.untangle.shape_optimize = false;
   }
   if (a.no_slide) spec.shape.options.slide_boundary = false;
@@ -372,6 +373,7 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
   if (a.no_optimize) {
     spec.shape.optimize = false;
+    spec.shape.source = false;
     spec.untangle.shape_optimize = false;
   }
   if (a.no_slide) spec.shape.options.slide_boundary = false;
@@ -461,8 +463,8 @@ void add_sweep_command(CLI::App& app) {
   sub->add_flag(
          "--no-optimize", args->no_optimize,
          "Skip every shape optimisation: of the meshed source, of the end face after the projection and "
-                "after untangling (the spec's \"shape\": {\"optimize\": false} and \"untangle\": "
-                "{\"shape_optimize\": false})")
+         "after untangling (the spec's \"shape\": {\"optimize\": false} and \"untangle\": "
+         "{\"shape_optimize\": false})")
       ->group(group);
   sub->add_flag(
          "--no-slide", args->no_slide,

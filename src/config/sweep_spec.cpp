@@ -270,11 +270,14 @@ void parse_untangle(const JsonReader& r, const Json& v, const std::string& p, Un
 }
 
 void parse_shape(const JsonReader& r, const Json& v, const std::string& p, ShapeSpec& o) {
-  r.expect_object(v, p, {"optimize", "slide_boundary", "max_passes", "min_edge_ratio", "max_seconds"});
+  r.expect_object(v, p,
+                  {"optimize", "source", "slide_boundary", "max_passes", "min_edge_ratio", "max_seconds"});
   for (const auto& [key, value] : v.items()) {
     const std::string k = child_pointer(p, key);
     if (key == "optimize")
       o.optimize = r.get_bool(value, k);
+    else if (key == "source")
+      o.source = r.get_bool(value, k);
     else if (key == "slide_boundary")
       o.options.slide_boundary = r.get_bool(value, k);
     else if (key == "max_passes")

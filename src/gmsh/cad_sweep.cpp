@@ -414,7 +414,7 @@ void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
       }
       cap.quads.push_back(q);
     }
-    if (spec_.shape.optimize) optimise_cap(f, cap);
+    if (spec_.shape.source) optimise_cap(f, cap);
     caps_[f] = std::move(cap);
   }
 }
@@ -457,8 +457,9 @@ void CadSweeper::optimise_cap(int face, const CapMesh& cap) {
   if (r.moves == 0) return;
   for (std::size_t k = 0; k < x.size(); ++k)
     if (x[k] != flat.points[k]) nodes_.x[sz(cap.nodes[k])] = fr.to3(x[k]);
-  res_.notes.push_back(fmt::format("source face {}: Gmsh's quads shape-optimised, min planar SJ {:.3f} -> {:.3f}",
-                                   face, r.min_sj_before, r.min_sj_after));
+  res_.notes.push_back(
+      fmt::format("source face {}: Gmsh's quads shape-optimised, min planar SJ {:.3f} -> {:.3f}", face,
+                  r.min_sj_before, r.min_sj_after));
 }
 
 void CadSweeper::side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers) {

@@ -82,7 +82,7 @@ struct Sweeper::Impl {
     if (t.n_components != 1)
       throw InvalidInputError(fmt::format(
           "the source face has {} connected parts; sweep one connected section at a time", t.n_components));
-    if (!spec.source.mesh && spec.shape.optimize && inverted_elements(m, m.points).empty()) {
+    if (!spec.source.mesh && spec.shape.source && inverted_elements(m, m.points).empty()) {
       // The mesher's quads are ours to improve (a given mesh is not): their worst bound every hex
       // of the first layer. Interior nodes only: the boundary nodes lie on the user's outline.
       std::vector<Index> fixed;
@@ -93,8 +93,8 @@ struct Sweeper::Impl {
       std::vector<Vec2> x = m.points;
       const ShapeResult r = optimize_shape(m, x, fixed, {}, o);
       m.points = std::move(x);
-      notes.push_back(fmt::format("source quads shape-optimised: min planar SJ {:.3f} -> {:.3f} ({:.3f} s)",
-                                  r.min_sj_before, r.min_sj_after, r.seconds));
+      notes.push_back(fmt::format("source quads shape-optimised: min planar SJ {:.3f} -> {:.3f}",
+                                  r.min_sj_before, r.min_sj_after));
     }
     source = std::move(m);
     topo = std::move(t);
@@ -241,7 +241,8 @@ void fill_ceiling(const PolyMesh2& source, const MeshTopology& topo, const Corre
         we, c.end_face_min_sj, c.bound);
   else
     c.reason = fmt::format(
-        "both end faces reach {:.3f} or better, but hex {} (layer {}) has {:.3f}: its side edges lean between "
+        "both end faces reach {:.3f} or better, but hex {} (layer {}) has {:.3f}: its side edges lean "
+        "between "
         "the layers (the section changes faster than the sweep advances); a longer path or more layers "
         "near the change lowers the lean",
         std::min(c.end_face_min_sj, c.source_min_sj), r.hexes.worst_hex, r.hexes.worst_layer, c.min_hex_sj);

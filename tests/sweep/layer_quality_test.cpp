@@ -202,7 +202,14 @@ TEST(LayerQuality, GmshSweepsReachTheEndFacesPlanarQuality) {
                                     {0.9510565162951536, 0.3090169943749472},
                                     {0.2938926261462367, 0.4045084971874736}}};
   for (const auto& target : {std::vector<Loop2>{square_loop(1.0)}, star}) {
-    const SweepResult r = sweep(gmsh_disk_to(target), gmsh_options());
+    // The blend's skew against the end face the projection alone leaves (0.41 on the square): the
+    // shape stage raises it to the corners' ceiling (0.707), where the lean of the layers costs
+    // more than 0.005 whatever the steps (docs/SHAPE.md), so it is off here.
+    SweepSpec spec = gmsh_disk_to(target);
+    spec.shape.optimize = false;
+    spec.shape.source = false;
+    spec.untangle.shape_optimize = false;
+    const SweepResult r = sweep(spec, gmsh_options());
     const HexCheck& c = r.hexes;
     ASSERT_FALSE(c.per_layer_min_sj.empty());
     EXPECT_LE(c.per_layer_min_sj.back(), c.end_face_min_planar_sj + 1e-12);

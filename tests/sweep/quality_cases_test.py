@@ -288,6 +288,11 @@ def run_quality_case(ctx, name, case, f):
     # The two comparison runs write binary MSH (same node order, quicker to write and read).
     noopt = Run(ctx, name, "_noopt", "--no-optimize", ext="msh")
     noslide = Run(ctx, name, "_noslide", "--no-slide", ext="msh")
+    # The end face as the stage finds it: everything before it as in the default run (the meshed
+    # source optimised, untangling with its own optimisation), the end-face stage off.
+    with open(os.path.join(ctx.tmp, name + "_pre.json"), "w") as out:
+        json.dump(dict(spec, shape=dict(spec.get("shape", {}), optimize=False, source=True)), out)
+    pre = Run(ctx, name + "_pre", "", ext="msh")
 
     # --no-optimize: today's sweep, to the bit (regression anchor).
     if f.check(noopt.ok, f"--no-optimize run failed (exit {noopt.rc}): {noopt.err}"):
@@ -406,10 +411,10 @@ def run_quality_case(ctx, name, case, f):
                 f"min_sj_after {shape.get('min_sj_after')} != the end face's {end_min}")
         f.check(abs(shape.get("mean_sj_after", -1) - float(qsj.min(axis=1).mean())) <= 1e-9,
                 f"mean_sj_after {shape.get('mean_sj_after')} != the end face's {float(qsj.min(axis=1).mean())}")
-        if noopt.ok:
-            before = noopt.report["projection"]["min_planar_scaled_jacobian"]
+        if f.check(pre.ok, f"the run with the end-face stage off failed (exit {pre.rc}): {pre.err}"):
+            before = pre.report["projection"]["min_planar_scaled_jacobian"]
             f.check(abs(shape.get("min_sj_before", -1) - before) <= 1e-12,
-                    f"min_sj_before {shape.get('min_sj_before')} != --no-optimize's end face {before}")
+                    f"min_sj_before {shape.get('min_sj_before')} != the end face without the stage {before}")
         f.check(shape.get("min_sj_after", -1) >= shape.get("min_sj_before", 2),
                 f"the stage made the worst element worse: {shape.get('min_sj_before')} -> {shape.get('min_sj_after')}")
         for key in ("passes", "moves"):
@@ -447,8 +452,8 @@ def run_quality_case(ctx, name, case, f):
         f.check(abs(shape.get("max_outline_distance", -1) - worst_d) <= tol,
                 f"max_outline_distance {shape.get('max_outline_distance')} against {worst_d:.3g} recomputed")
 
-    if noopt.ok:
-        ref = noopt.end_face(np, spec)
+    if pre.ok:
+        ref = pre.end_face(np, spec)
         f.check(bool(np.array_equal(ref.quads, ef.quads)), "the end faces of the two runs have different quads")
         def edge_ratio(edges):
             e = np.asarray(edges)
@@ -457,11 +462,11 @@ def run_quality_case(ctx, name, case, f):
             return float(np.min(lo / lr))
 
         ratio = edge_ratio([(u, loop[(i + 1) % len(loop)]) for loop in ef.loops for i, u in enumerate(loop)])
-        f.check(ratio >= 0.25, f"a boundary edge shrank to {ratio:.3f} of its length in the --no-optimize run")
+        f.check(ratio >= 0.25, f"a boundary edge shrank to {ratio:.3f} of its length before the stage")
         all_edges = np.unique(np.sort(np.concatenate([ef.quads[:, [k, (k + 1) % 4]] for k in range(4)]), axis=1),
                               axis=0)
         ratio_all = edge_ratio(all_edges)
-        f.check(ratio_all >= 0.25 - 1e-12, f"an edge shrank to {ratio_all:.3f} of its length in the --no-optimize run")
+        f.check(ratio_all >= 0.25 - 1e-12, f"an edge shrank to {ratio_all:.3f} of its length before the stage")
         # The report's ratio is over every edge at a moved node (the shape stage's own floor).
         if isinstance(shape, dict):
             f.check(abs(shape.get("min_edge_ratio", -1) - ratio_all) <= 1e-9,

@@ -99,7 +99,10 @@ DeformOptions default_sweep_deform_options();
 
 /// The shape-optimisation stage after the projection (docs/SHAPE.md): spec key "shape".
 struct ShapeSpec {
-  bool optimize = true;  ///< run it ("optimize")
+  bool optimize = true;  ///< run it on the end face ("optimize")
+  /// Optimise the source's quads first where the project meshed them (source.loops, CAD caps):
+  /// interior nodes, boundary fixed ("source").
+  bool source = true;
   ShapeOptions options;  ///< "slide_boundary", "max_passes", "min_edge_ratio"
 };
 
