@@ -18,6 +18,10 @@
 namespace rigidsweep {
 namespace {
 
+/// The meshed source is optimised up to this scaled Jacobian: its worst elements bound the first
+/// layer, the many at 0.8–0.9 do not (measured: 0.9 cost twice the time for the same hexes).
+constexpr double kSourceGood = 0.8;
+
 using util::sz;
 
 using util::now_seconds;
@@ -90,6 +94,7 @@ struct Sweeper::Impl {
         if (t.is_boundary_vertex[sz(v)]) fixed.push_back(v);
       ShapeOptions o = spec.shape.options;
       o.rest_level = false;
+      o.good = std::min(o.good, kSourceGood);
       std::vector<Vec2> x = m.points;
       const ShapeResult r = optimize_shape(m, x, fixed, {}, o);
       m.points = std::move(x);

@@ -21,7 +21,7 @@ struct ShapeOptions {
   int max_passes = 60;
   /// Vertices of elements whose scaled Jacobian is below min + band (and below `good`) are
   /// optimised in a pass.
-  double band = 0.25;
+  double band = 0.1;
   double good = 0.9;
   /// Leave an element alone once it is as good as at rest (mesh.points): a projection that made
   /// it no worse than the source needs no help there, and moving it anyway would make the end
