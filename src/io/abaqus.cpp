@@ -65,14 +65,10 @@ void write_inp_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   check_options(o);
   check_hex_mesh(m);
   const bool order2 = check_second_order(m);
-  if (order2 && m.nodes_per_hex == 27)
-    throw InvalidInputError(
-        "Abaqus output of hex27 (C3D27) is not written: its face-node order is not checked by any reader "
-        "here; write hex20 (C3D20) to .inp, or hex27 to .msh / .vtu (docs/FORMATS.md)");
+  const std::string type = order2 ? fmt::format("C3D{}", m.nodes_per_hex) : "C3D8";
   AtomicFile file(p);
   Out out(file.stream(), o.precision);
-  out.print("*HEADING\nrigidsweep hex mesh: {} nodes, {} {} elements\n", m.n_nodes(), m.n_hexes(),
-            order2 ? "C3D20" : "C3D8");
+  out.print("*HEADING\nrigidsweep hex mesh: {} nodes, {} {} elements\n", m.n_nodes(), m.n_hexes(), type);
   out.text("** node and element labels are the 1-based node and hex indices\n*NODE\n");
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
     out.print("{}, ", i + 1);
@@ -86,13 +82,14 @@ void write_inp_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   Labels elsets, nsets, surfaces;
   const std::string volume = elsets.make(m.volume_name.empty() ? "volume" : m.volume_name);
   if (order2) {
-    // C3D20: VTK's hex20 order (corners, bottom ring, top ring, vertical edges); 21 entries, so the
-    // element's line goes on after a trailing comma (at most 16 entries a line).
-    out.print("*ELEMENT, TYPE=C3D20, ELSET={}\n", volume);
+    // C3D20 / C3D27 in gmsh_of_abaqus order; 21 or 28 entries, so the element's line goes on after
+    // a trailing comma (at most 16 entries a line).
+    out.print("*ELEMENT, TYPE={}, ELSET={}\n", type, volume);
     for (std::size_t e = 0; e < m.hexes.size(); ++e) {
       out.print("{}", e + 1);
-      for (std::size_t k = 0; k < 20; ++k)
-        out.print("{}{}", k == 15 ? ",\n" : ", ", m.hexes2[e][static_cast<std::size_t>(gmsh_of_vtk[k])] + 1);
+      for (std::size_t k = 0; k < static_cast<std::size_t>(m.nodes_per_hex); ++k)
+        out.print("{}{}", k == 15 ? ",\n" : ", ",
+                  m.hexes2[e][static_cast<std::size_t>(gmsh_of_abaqus[k])] + 1);
       out.text("\n");
     }
   } else {
@@ -125,13 +122,7 @@ void write_inp_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
     if (g.quads.empty()) continue;
     // A node set of the face group's nodes, unless a node set of that name was given.
     if (!nsets.taken(g.name)) {
-      std::vector<Index> ids = group_nodes(g);
-      if (order2) {
-        for (std::size_t q = 0; q < g.quads.size(); ++q)
-          if (const auto f = group_quad9(m, g, q)) ids.insert(ids.end(), f->begin() + 4, f->begin() + 8);
-        std::sort(ids.begin(), ids.end());
-        ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-      }
+      std::vector<Index> ids = group_nodes(m, g);
       for (Index& v : ids) ++v;
       out.print("*NSET, NSET={}\n", nsets.make(g.name));
       id_lines(out, ids.begin(), ids.end());

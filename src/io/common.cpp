@@ -347,6 +347,17 @@ std::vector<Index> group_nodes(const FaceGroup& g) {
   return v;
 }
 
+std::vector<Index> group_nodes(const HexMesh& m, const FaceGroup& g) {
+  std::vector<Index> v = group_nodes(g);
+  if (m.nodes_per_hex == 8) return v;
+  const std::size_t mid_end = m.nodes_per_hex == 27 ? 9 : 8;  // quad9's centre exists on hex27 only
+  for (std::size_t q = 0; q < g.quads.size(); ++q)
+    if (const auto f = group_quad9(m, g, q)) v.insert(v.end(), f->begin() + 4, f->begin() + mid_end);
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
 std::string xml_escape(std::string_view s) {
   std::string r;
   for (char ch : s) {

@@ -2,6 +2,7 @@
 #include <rigidsweep/io/atomic_file.hpp>
 
 #include "formats.hpp"
+#include "second_order.hpp"
 
 #ifdef RIGIDSWEEP_HAVE_EXODUS
 #include <exodusII.h>
@@ -75,11 +76,8 @@ std::vector<char*> name_ptrs(std::vector<std::string>& names) {
 void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   check_options(o);
   check_hex_mesh(m);
-  if (m.nodes_per_hex != 8)
-    throw InvalidInputError(fmt::format(
-        "cannot write '{}': Exodus output of second-order hexes (HEX{}) is not written yet (no reader here "
-        "checks its node order); write .msh, .vtu or .inp",
-        p.string(), m.nodes_per_hex));
+  const bool order2 = check_second_order(m);
+  const int per_hex = order2 ? m.nodes_per_hex : 8;
   const std::vector<CellArray> arrays = cell_arrays(m);
   // One element block per block id (Exodus ids 1..B by increasing block id). Exodus numbers the
   // elements 1..n through the blocks in order, so the file's element order is the blocks' one:
@@ -133,7 +131,7 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
     ssets.push_back(std::move(s));
     if (!ns_names.count(g.name)) {
       NSet n{g.name, {}};
-      for (Index i : group_nodes(g)) n.nodes.push_back(i + 1);
+      for (Index i : group_nodes(m, g)) n.nodes.push_back(i + 1);
       nsets.push_back(std::move(n));
     }
   }
@@ -159,12 +157,19 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   for (std::size_t b = 0; b < blocks.size(); ++b) {
     const auto bid = static_cast<ex_entity_id>(b + 1);
     const HexBlock& blk = blocks[b];
-    exo.check(ex_put_elem_block(id, bid, "HEX8", static_cast<int64_t>(blk.hexes.size()), 8, 0),
+    const std::string type = fmt::format("HEX{}", per_hex);
+    exo.check(ex_put_elem_block(id, bid, type.c_str(), static_cast<int64_t>(blk.hexes.size()), per_hex, 0),
               "element block");
     std::vector<int> conn;
-    conn.reserve(blk.hexes.size() * 8);
+    conn.reserve(blk.hexes.size() * static_cast<std::size_t>(per_hex));
     for (Index e : blk.hexes) {
-      for (Index v : m.hexes[static_cast<std::size_t>(e)]) conn.push_back(v + 1);  // HEX8 order is VTK's
+      const auto h = static_cast<std::size_t>(e);
+      if (!order2) {
+        for (Index v : m.hexes[h]) conn.push_back(v + 1);  // HEX8 order is VTK's
+        continue;
+      }
+      for (std::size_t k = 0; k < static_cast<std::size_t>(per_hex); ++k)
+        conn.push_back(m.hexes2[h][static_cast<std::size_t>(gmsh_of_exodus[k])] + 1);
     }
     exo.check(ex_put_elem_conn(id, bid, conn.data()), "connectivity");
     exo.check(ex_put_name(id, EX_ELEM_BLOCK, bid, blk.name.c_str()), "block name");

@@ -124,6 +124,8 @@ std::vector<Index> face_group_owners(const HexMesh& m);
 
 /// Unique, sorted node indices of a face group.
 std::vector<Index> group_nodes(const FaceGroup& g);
+/// The same with, on a second-order mesh, the mid-edge (and, hex27, mid-face) nodes of its faces.
+std::vector<Index> group_nodes(const HexMesh& m, const FaceGroup& g);
 
 /// A name safe as a single whitespace-free token (VTK legacy arrays, Abaqus labels).
 std::string token_name(std::string_view name, std::string_view fallback);

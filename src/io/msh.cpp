@@ -288,27 +288,8 @@ public:
   }
 
 private:
-  /// HexMesh keeps a second-order mesh's corner nodes before its other nodes: renumbers the nodes
-  /// (stably: corners in file order, then the rest) and every element's node list with them.
   void corners_first(HexMesh& m) {
-    const std::size_t n = m.nodes.size();
-    std::vector<char> corner(n, 0);
-    for (const Hex& h : m.hexes)
-      for (Index v : h) corner[static_cast<std::size_t>(v)] = 1;
-    std::vector<Index> to(n);
-    Index next = 0;
-    for (std::size_t v = 0; v < n; ++v)
-      if (corner[v]) to[v] = next++;
-    for (std::size_t v = 0; v < n; ++v)
-      if (!corner[v]) to[v] = next++;
-    std::vector<Vec3> x(n);
-    for (std::size_t v = 0; v < n; ++v) x[static_cast<std::size_t>(to[v])] = m.nodes[v];
-    m.nodes = std::move(x);
-    for (Hex& h : m.hexes)
-      for (Index& v : h) v = to[static_cast<std::size_t>(v)];
-    for (Hex27& h : m.hexes2)
-      for (int k = 0; k < m.nodes_per_hex; ++k)
-        h[static_cast<std::size_t>(k)] = to[static_cast<std::size_t>(h[static_cast<std::size_t>(k)])];
+    const std::vector<Index> to = io_detail::corners_first(m);
     for (Index& v : enodes_) v = to[static_cast<std::size_t>(v)];
   }
 

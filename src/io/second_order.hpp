@@ -6,6 +6,7 @@
 #include <array>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/mesh/hex_mesh.hpp>
+#include <vector>
 
 namespace rigidsweep::io_detail {
 
@@ -35,5 +36,46 @@ inline bool check_second_order(const HexMesh& m) {
 /// run bottom ring, top ring, verticals; its faces -x, +x, -y, +y, -z, +z.
 inline constexpr std::array<int, 27> gmsh_of_vtk{0,  1,  2,  3,  4,  5,  6,  7,  8,  11, 13, 9,  16, 18,
                                                  19, 17, 10, 12, 14, 15, 22, 23, 21, 24, 20, 25, 26};
+
+/// Exodus II's HEX20 / HEX27 order as positions in Gmsh's (docs/FORMATS.md "Second-order hexes"):
+/// edges bottom ring, verticals, top ring; then (HEX27) the centre, the faces -z, +z, -x, +x, -y, +y.
+inline constexpr std::array<int, 27> gmsh_of_exodus{0,  1,  2,  3,  4,  5,  6,  7,  8,  11, 13, 9,  10, 12,
+                                                    14, 15, 16, 18, 19, 17, 26, 20, 25, 22, 23, 21, 24};
+
+/// Abaqus C3D20 / C3D27 order as positions in Gmsh's: C3D20 is VTK's first 20; C3D27 adds the centre,
+/// the faces 1-2-3-4 and 5-8-7-6, then the side faces in Abaqus's face order (S3 1-5-6-2, S4 2-6-7-3,
+/// S5 3-7-8-4, S6 4-8-5-1), as Gmsh's own Abaqus writer numbers them.
+inline constexpr std::array<int, 27> gmsh_of_abaqus{0,  1,  2,  3,  4,  5,  6,  7,  8,  11, 13, 9,  16, 18,
+                                                    19, 17, 10, 12, 14, 15, 26, 20, 25, 21, 23, 24, 22};
+
+/// HexMesh keeps a second-order mesh's corner nodes before its other nodes (hex_mesh.hpp): renumbers
+/// the nodes stably (corners in file order, then the rest) and every hex's node lists with them.
+/// Returns the map old index -> new index, for whatever else refers to nodes.
+inline std::vector<Index> corners_first(HexMesh& m) {
+  const std::size_t n = m.nodes.size();
+  std::vector<char> corner(n, 0);
+  for (const Hex& h : m.hexes)
+    for (Index v : h) corner[static_cast<std::size_t>(v)] = 1;
+  std::vector<Index> to(n);
+  Index next = 0;
+  for (std::size_t v = 0; v < n; ++v)
+    if (corner[v]) to[v] = next++;
+  for (std::size_t v = 0; v < n; ++v)
+    if (!corner[v]) to[v] = next++;
+  std::vector<Vec3> x(n);
+  for (std::size_t v = 0; v < n; ++v) x[static_cast<std::size_t>(to[v])] = m.nodes[v];
+  m.nodes = std::move(x);
+  for (Hex& h : m.hexes)
+    for (Index& v : h) v = to[static_cast<std::size_t>(v)];
+  for (Hex27& h : m.hexes2)
+    for (int k = 0; k < m.nodes_per_hex; ++k)
+      h[static_cast<std::size_t>(k)] = to[static_cast<std::size_t>(h[static_cast<std::size_t>(k)])];
+  for (FaceGroup& g : m.surfaces)
+    for (Quad& q : g.quads)
+      for (Index& v : q) v = to[static_cast<std::size_t>(v)];
+  for (NodeGroup& g : m.node_sets)
+    for (Index& v : g.nodes) v = to[static_cast<std::size_t>(v)];
+  return to;
+}
 
 }  // namespace rigidsweep::io_detail

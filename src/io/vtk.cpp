@@ -24,7 +24,8 @@ constexpr std::int64_t kMaxIndex = std::numeric_limits<Index>::max();
 
 // VTK cell types used here (vtkCellType.h numbering).
 constexpr int kVertex = 1, kPolyVertex = 2, kLine = 3, kPolyLine = 4, kTriangleStrip = 6, kTriangle = 5,
-              kPolygon = 7, kPixel = 8, kQuad = 9, kVoxel = 11, kHexahedron = 12;
+              kPolygon = 7, kPixel = 8, kQuad = 9, kVoxel = 11, kHexahedron = 12, kQuadraticQuad = 23,
+              kQuadraticHexahedron = 25, kBiquadraticQuad = 28, kTriquadraticHexahedron = 29;
 
 bool is_volume_cell(int t) {
   return (t >= 10 && t <= 16) || t == 24 || t == 25 || t == 26 || t == 27 || t == 29 || t == 32 || t == 33 ||
@@ -133,13 +134,25 @@ PolyMesh2 poly_from_vtk(Cursor& c, VtkData& d) {
 HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
   HexMesh m;
   std::vector<std::size_t> kept;
+  std::size_t first_hex = 0;
   for (std::size_t i = 0; i < d.n_cells(); ++i) {
     const int t = d.types[i];
     const std::int64_t n = d.offsets[i + 1] - d.offsets[i];
     const std::int64_t* v = d.conn.data() + d.offsets[i];
     const std::int64_t ln = d.cell_lines[i];
-    if (t == kHexahedron || t == kVoxel) {
-      if (n != 8) c.fail(ln, fmt::format("cell {} of VTK type {} has {} points instead of 8", i, t, n));
+    const int per = t == kQuadraticHexahedron ? 20 : (t == kTriquadraticHexahedron ? 27 : 8);
+    if (t == kHexahedron || t == kVoxel || per > 8) {
+      if (n != per)
+        c.fail(ln, fmt::format("cell {} of VTK type {} has {} points instead of {}", i, t, n, per));
+      if (kept.empty()) {
+        m.nodes_per_hex = per;
+        first_hex = i;
+      } else if (per != m.nodes_per_hex) {
+        c.fail(ln, fmt::format(
+                       "cell {} is a {}-node hexahedron but cell {} has {} nodes (a mesh holds one kind of "
+                       "hexahedron)",
+                       i, per, first_hex, m.nodes_per_hex));
+      }
       check_cell_nodes(c, d, i);
       Hex h;
       static constexpr std::array<int, 8> voxel{0, 1, 3, 2, 4, 5, 7, 6};
@@ -147,12 +160,19 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
         h[static_cast<std::size_t>(k)] =
             static_cast<Index>(v[t == kVoxel ? voxel[static_cast<std::size_t>(k)] : k]);
       m.hexes.push_back(h);
+      if (per > 8) {
+        Hex27 h2{};
+        for (std::size_t k = 0; k < static_cast<std::size_t>(per); ++k)
+          h2[static_cast<std::size_t>(gmsh_of_vtk[k])] = static_cast<Index>(v[k]);
+        m.hexes2.push_back(h2);
+      }
       kept.push_back(i);
     } else if (is_volume_cell(t)) {
-      c.fail(ln, fmt::format("cell {} has VTK type {}: a hex mesh takes hexahedra (type 12) only", i, t));
+      c.fail(ln, fmt::format("cell {} has VTK type {}: a hex mesh takes hexahedra (types 12, 25 and 29) only",
+                             i, t));
     }
   }
-  if (m.hexes.empty()) c.fail(0, "no hexahedra (VTK type 12) in the file");
+  if (m.hexes.empty()) c.fail(0, "no hexahedra (VTK type 12, 25 or 29) in the file");
   // Face groups (VTU as rigidsweep writes them): quads whose `face_group` cell value indexes the
   // FieldData `face_group_names`; without those names, quads are skipped and `face_group` is a field.
   const VtkArray* groups = nullptr;
@@ -178,9 +198,14 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
         c.fail(d.cell_lines[i], fmt::format("cell {} has face_group {}, not -1 or a group 0..{}", i, g,
                                             static_cast<std::int64_t>(m.surfaces.size()) - 1));
       }
-      if (d.types[i] != kQuad || d.offsets[i + 1] - d.offsets[i] != 4) {
+      // A second-order mesh's groups are its faces' quad8 / quad9 (their first 4 points the corners).
+      const int qt =
+          m.nodes_per_hex == 20 ? kQuadraticQuad : (m.nodes_per_hex == 27 ? kBiquadraticQuad : kQuad);
+      const std::int64_t qn = m.nodes_per_hex == 20 ? 8 : (m.nodes_per_hex == 27 ? 9 : 4);
+      if (d.types[i] != qt || d.offsets[i + 1] - d.offsets[i] != qn) {
         c.fail(d.cell_lines[i],
-               fmt::format("cell {} has face_group {} but is not a quad (VTK type 9 with 4 points)", i, g));
+               fmt::format("cell {} has face_group {} but is not a {} (VTK type {} with {} points)", i, g,
+                           qn == 4 ? "quad" : fmt::format("quad{}", qn), qt, qn));
       }
       check_cell_nodes(c, d, i);
       const std::int64_t* v = d.conn.data() + d.offsets[i];
@@ -200,6 +225,19 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
         }
         fg.hex.push_back(sides[q].first);
         fg.local_face.push_back(sides[q].second);
+        if (m.nodes_per_hex == 8) continue;
+        // The corners matched a face; its mid nodes must be that face's too.
+        const std::size_t cell = cells[k][q];
+        const std::int64_t* v = d.conn.data() + d.offsets[cell];
+        const std::int64_t qn = d.offsets[cell + 1] - d.offsets[cell];
+        const auto f = group_quad9(m, fg, q);
+        for (std::int64_t j = 4; f && j < qn; ++j) {
+          if ((*f)[static_cast<std::size_t>(j)] != v[j])
+            c.fail(d.cell_lines[cell],
+                   fmt::format("quad cell {} of face group '{}' has point {} as its node {}, but its "
+                               "hexahedron's face has point {} there",
+                               cell, fg.name, v[j], j, (*f)[static_cast<std::size_t>(j)]));
+        }
       }
     }
   }
@@ -234,6 +272,7 @@ HexMesh hex_from_vtk(Cursor& c, VtkData& d) {
     m.block_names = std::move(d.block_names);
   }
   m.nodes = std::move(d.x);
+  if (m.nodes_per_hex > 8) corners_first(m);
   return m;
 }
 

@@ -6,7 +6,7 @@ Usage: second_order_readback.py --cli PATH --examples DIR CASE | --list
 
 Each case sweeps one of the sweep tests' cases (the O-grid disk onto a square, a revolve, a guide,
 a CAD cylinder and a revolved CAD part) into hex20 or hex27 and writes .msh (4.1 and 2.2), .vtu,
-.vtk and, for hex20, .inp. Then:
+.vtk, .inp (C3D20 / C3D27) and .exo (HEX20 / HEX27). Then:
 - Gmsh's own reader (python3-gmsh) opens the .msh: element counts by type (17 hex20 / 12 hex27,
   16 quad8 / 10 quad9 for the face groups) and Gmsh's own Jacobian determinants at its 27 Gauss
   points (getJacobians with "Gauss5"), all positive;
@@ -14,7 +14,14 @@ a CAD cylinder and a revolved CAD part) into hex20 or hex27 and writes .msh (4.1
   the isoparametric map at the 3x3x3 Gauss points, computed here with shape functions built from
   VTK's own parametric coordinates of each cell type (python3-vtk9's GetParametricCoords), positive;
   and every mid node near the trilinear image of its reference point (a node in the wrong slot
-  would be half an element away).
+  would be half an element away). meshio keeps Exodus and Abaqus files in their own node order and
+  has no C3D27, so those cells are put in VTK's order here, from each format's table of which corners
+  a node sits between (FILE_ORDER below, from the Exodus II manual and Abaqus's element library), and
+  C3D27 is read by a small parser here;
+- the project's files read back by the project's own reader (`rigidsweep quality`) for .vtu/.vtk;
+- for hex27 .inp, Gmsh's own Abaqus writer: Gmsh opens the .msh and writes .inp, and every C3D27 there
+  lists the same points in the same slots as ours;
+- VTK's own Exodus reader (vtkExodusIIReader) reads the .exo with the same counts.
 Exit 0 pass, 77 skip (no gmsh / meshio / vtk, or a CAD case without the Gmsh module), 1 fail.
 """
 import json
@@ -34,6 +41,111 @@ CASES = {
     "cad_cylinder_hex20": ("cad", "cad/cylinder.step", "hex20"),
     "cad_revolve_hex27": ("cad", "cad/revolve.step", "hex27"),
 }
+
+
+# Which corners (1-based, the order shared by every format) each node k > 8 of a file's hex sits
+# between: 2 for a mid-edge node, 4 for a mid-face node, all 8 for the centre.
+EDGES_RING = [(1, 2), (2, 3), (3, 4), (4, 1)]
+TOP_RING = [(5, 6), (6, 7), (7, 8), (8, 5)]
+VERTICAL = [(1, 5), (2, 6), (3, 7), (4, 8)]
+FACES_Z = [(1, 2, 3, 4), (5, 6, 7, 8)]
+FILE_ORDER = {
+    # Exodus II HEX20/HEX27: bottom ring, verticals, top ring; centre; faces -z, +z, -x, +x, -y, +y.
+    "exo": EDGES_RING + VERTICAL + TOP_RING + [tuple(range(1, 9))] + FACES_Z
+    + [(1, 4, 5, 8), (2, 3, 6, 7), (1, 2, 5, 6), (3, 4, 7, 8)],
+    # Abaqus C3D20/C3D27: bottom ring, top ring, verticals; centre; faces 1-2-3-4, 5-6-7-8, then the
+    # faces S3 (1-5-6-2), S4 (2-6-7-3), S5 (3-7-8-4), S6 (4-8-5-1).
+    "inp": EDGES_RING + TOP_RING + VERTICAL + [tuple(range(1, 9))] + FACES_Z
+    + [(1, 2, 5, 6), (2, 3, 6, 7), (3, 4, 7, 8), (1, 4, 5, 8)],
+}
+
+
+def to_vtk_order(ext, n, ref):
+    """perm with cell_vtk = cell_file[perm], from FILE_ORDER and VTK's reference coordinates."""
+    corners = ref[:8]
+
+    def vtk_set(i):
+        return frozenset(c + 1 for c in range(8) if all(corners[c][d] == ref[i][d] for d in range(3) if ref[i][d] != 0))
+
+    file_sets = [frozenset([k + 1]) for k in range(8)] + [frozenset(t) for t in FILE_ORDER[ext][: n - 8]]
+    perm = [file_sets.index(vtk_set(i)) for i in range(n)]
+    if sorted(perm) != list(range(n)):
+        fail(f"FILE_ORDER[{ext}] does not cover VTK's {n} nodes")
+    return np.array(perm)
+
+
+def read_inp27(path):
+    """(points, C3D27 cells in file order) of an Abaqus file, node labels mapped to 0-based rows."""
+    points, labels, cells, mode, pending = [], {}, [], None, []
+    for line in open(path):
+        line = line.strip()
+        if not line or line.startswith("**"):
+            continue
+        if line.startswith("*"):
+            key = line.upper().replace(" ", "")
+            mode = "node" if key.startswith("*NODE") and not key.startswith("*NODEOUTPUT") else (
+                "elem" if key.startswith("*ELEMENT") and "TYPE=C3D27" in key else None)
+            continue
+        v = [x for x in line.split(",") if x.strip()]
+        if mode == "node":
+            labels[int(v[0])] = len(points)
+            points.append([float(x) for x in v[1:4]])
+        elif mode == "elem":
+            pending += [int(x) for x in v]
+            if len(pending) == 28:
+                cells.append([labels[t] for t in pending[1:]])
+                pending = []
+    return np.array(points), np.array(cells, dtype=int)
+
+
+def check_gmsh_inp27(msh, ours):
+    """Gmsh's Abaqus writer on our .msh numbers every C3D27 as ours does (same points, same slots)."""
+    import gmsh
+    inp = msh + ".gmsh.inp"
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(msh)
+        gmsh.write(inp)
+    finally:
+        gmsh.finalize()
+    gp, gc = read_inp27(inp)
+    op, oc = read_inp27(ours)
+    if len(gc) != len(oc) or len(gc) == 0:
+        fail(f"Gmsh's .inp has {len(gc)} C3D27, ours {len(oc)}")
+    key = {tuple(np.round(op[c].mean(axis=0), 9)): c for c in oc}
+    for c in gc:
+        mine = key.get(tuple(np.round(gp[c].mean(axis=0), 9)))
+        if mine is None:
+            fail("a C3D27 of Gmsh's .inp has no element of ours with its centroid")
+        d = np.abs(gp[c] - op[mine]).max()
+        if d > 1e-9:
+            slot = int(np.argmax(np.abs(gp[c] - op[mine]).max(axis=1)))
+            fail(f"C3D27 node {slot + 1}: Gmsh's writer puts another point there than ours (off by {d:.3g})")
+    return len(gc)
+
+
+def check_vtk_exodus(path, n, n_hexes, n_nodes):
+    import vtk
+    if not hasattr(vtk, "vtkExodusIIReader"):
+        return None
+    r = vtk.vtkExodusIIReader()
+    r.SetFileName(path)
+    r.UpdateInformation()
+    r.Update()
+    it = r.GetOutput().NewIterator()
+    it.InitTraversal()
+    cells, points, types = 0, 0, set()
+    while not it.IsDoneWithTraversal():
+        g = it.GetCurrentDataObject()
+        cells += g.GetNumberOfCells()
+        points = max(points, g.GetNumberOfPoints())
+        types |= {g.GetCellType(i) for i in range(g.GetNumberOfCells())}
+        it.GoToNextItem()
+    want = 25 if n == 20 else 29
+    if cells != n_hexes or types != {want}:
+        fail(f"{path}: VTK's Exodus reader reads {cells} cells of types {types}, want {n_hexes} of type {want}")
+    return cells
 
 
 def fail(msg):
@@ -141,10 +253,12 @@ def run(cli, examples, case):
         sys.exit(77)
     kind, src, element = CASES[case]
     n = 20 if element == "hex20" else 27
+    h = subprocess.run([cli, "sweep", "--help"], capture_output=True, text=True).stdout
+    exodus = ".exo" in h and "without Exodus" not in h
     with tempfile.TemporaryDirectory() as tmp:
-        outputs = [os.path.join(tmp, f"out.{ext}") for ext in ("msh", "vtu", "vtk")]
-        if element == "hex20":
-            outputs.append(os.path.join(tmp, "out.inp"))
+        outputs = [os.path.join(tmp, f"out.{ext}") for ext in ("msh", "vtu", "vtk", "inp")]
+        if exodus:
+            outputs.append(os.path.join(tmp, "out.exo"))
         outputs.append(os.path.join(tmp, "out22.msh"))
         report = os.path.join(tmp, "r.json")
         extra = ["--size", "0.25", "--layers", "4"] if kind == "cad" else []
@@ -176,10 +290,17 @@ def run(cli, examples, case):
         lines = [f"{case}: {n_hexes} {element}, {n_nodes} nodes"]
         n_group_quads = None
         for out in outputs:
-            m = meshio.read(out)
+            ext = out.rsplit(".", 1)[1]
             key = "hexahedron20" if n == 20 else "hexahedron27"
+            if ext == "inp" and n == 27:
+                points, hexes = read_inp27(out)
+                m = meshio.Mesh(points, [(key, hexes)])
+            else:
+                m = meshio.read(out)
             hexes = np.concatenate([c.data for c in m.cells if c.type == key]) if any(
                 c.type == key for c in m.cells) else np.zeros((0, n), int)
+            if ext in FILE_ORDER and len(hexes):
+                hexes = hexes[:, to_vtk_order(ext, n, ref)]
             others = {c.type for c in m.cells} - {key, "quad8", "quad9"}
             if len(hexes) != n_hexes or len(m.points) != n_nodes or others:
                 fail(f"{out}: meshio reads {len(hexes)} {key} and {len(m.points)} points (other cells {others}); "
@@ -195,6 +316,21 @@ def run(cli, examples, case):
         for out in (o for o in outputs if o.endswith(".msh")):
             d = check_gmsh(out, element, n_hexes, n_nodes, n_group_quads)
             lines.append(f"  {os.path.basename(out)}: Gmsh counts agree, Gmsh's min det J {d:.4g}")
+        if n == 27:
+            k = check_gmsh_inp27(outputs[0], os.path.join(tmp, "out.inp"))
+            lines.append(f"  out.inp: Gmsh's own Abaqus writer numbers all {k} C3D27 as ours")
+        if exodus and check_vtk_exodus(os.path.join(tmp, "out.exo"), n, n_hexes, n_nodes):
+            lines.append("  out.exo: VTK's Exodus reader agrees on the counts and cell type")
+        for out in (o for o in outputs if o.endswith(".vtu") or o.endswith(".vtk")):
+            qjson = os.path.join(tmp, "q.json")
+            p = subprocess.run([cli, "quality", out, "--report", qjson, "-q"], capture_output=True, text=True)
+            if p.returncode != 0:
+                fail(f"rigidsweep quality {out}: exit {p.returncode}: {p.stderr}")
+            with open(qjson) as f:
+                so2 = json.load(f).get("second_order", {})
+            if so2.get("nodes_per_hex") != n or so2.get("nonpositive_count") != 0:
+                fail(f"rigidsweep quality {out}: second_order {so2}")
+            lines.append(f"  {os.path.basename(out)}: our reader reads {element} back")
         print("\n".join(lines))
 
 
