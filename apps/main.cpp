@@ -2,14 +2,20 @@
 // owns the root app, the signal handlers and the mapping of exceptions to exit codes
 // (docs/EXIT_CODES.md).
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <new>
 #include <rigidsweep/error.hpp>
 #include <utility>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "cli_common.hpp"
 #include "subcommands.hpp"
@@ -49,6 +55,33 @@ std::string version_text() {
   return fmt::format("rigidsweep {}\noutline meshing (Gmsh SDK): {}", RIGIDSWEEP_VERSION, gmsh);
 }
 
+/// libgomp's default wait keeps idle workers spinning after each parallel region (CHOLMOD's, the
+/// setup's); on a busy machine two threads then cost more than one (docs/BENCHMARKS.md "Threads on a
+/// busy machine"). libgomp reads the policy once, when it is loaded, so the tool re-executes itself
+/// with OMP_WAIT_POLICY=passive unless the user chose a policy or a spin count.
+void passive_openmp_wait(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr || std::getenv("GOMP_SPINCOUNT") != nullptr) return;
+  if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  // Only on failure (no /proc): carry on with libgomp's default.
+}
+
+std::string openmp_text() {
+#ifdef _OPENMP
+  const char* policy = std::getenv("OMP_WAIT_POLICY");
+  const char* spin = std::getenv("GOMP_SPINCOUNT");
+  return fmt::format("\nOpenMP: {} threads, wait policy {}{}", omp_get_max_threads(),
+                     policy ? policy : "libgomp's default",
+                     spin ? fmt::format(", GOMP_SPINCOUNT {}", spin) : "");
+#else
+  return "\nOpenMP: no (one thread)";
+#endif
+}
+
+std::string full_version_text() {
+  return version_text() + openmp_text();
+}
+
 /// Prints "rigidsweep: KIND: WHAT" (or "rigidsweep: WHAT" for an empty kind) and returns code.
 int report(int code, std::string_view kind, const char* what) {
   std::fflush(stdout);
@@ -77,10 +110,11 @@ int exit_code_of(rigidsweep::ErrorKind kind) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  passive_openmp_wait(argv);
   rigidsweep::cli::install_interrupt_handlers();
   CLI::App app{description, "rigidsweep"};
   app.footer(footer);
-  app.set_version_flag("--version", version_text(), "Print the version and exit");
+  app.set_version_flag("--version", full_version_text(), "Print the version and exit");
   app.require_subcommand(1);
   app.get_formatter()->column_width(34);
 

@@ -118,6 +118,16 @@ def help(ctx):
         check(word in out, f"deform --help lacks {word}")
     rc, out, err = ctx.run("--version")
     check(rc == 0 and out.startswith("rigidsweep "), f"--version: {rc} {out!r}")
+    # The tool runs with OpenMP's passive wait unless the user chose a policy or a spin count
+    # (apps/main.cpp re-executes itself; docs/BENCHMARKS.md "Threads on a busy machine").
+    for extra, want in (({}, "wait policy passive"), ({"OMP_WAIT_POLICY": "active"}, "wait policy active"),
+                        ({"GOMP_SPINCOUNT": "300000"}, "wait policy libgomp's default, GOMP_SPINCOUNT 300000")):
+        env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
+        env.update(extra)
+        p = subprocess.run([ctx.cli, "--version"], capture_output=True, text=True, env=env, timeout=60)
+        if "OpenMP: no" in p.stdout:
+            break
+        check(p.returncode == 0 and want in p.stdout, f"--version with {extra or 'no OpenMP variables'}: {p.stdout!r}")
     rc, out, err = ctx.run()
     check(rc == 1 and "Usage" in err, f"no arguments: exit {rc}, stderr {err[:200]!r}")
     expect_failure(ctx, ["defrom"], 1, "unknown subcommand 'defrom'", "deform")
