@@ -18,6 +18,7 @@
 #include "huge_pages.hpp"
 #include "igarashi.hpp"
 #include "initial_guess.hpp"
+#include "lbfgs.hpp"
 #include "method_energy.hpp"
 #include "newton.hpp"
 #include "parallel.hpp"
@@ -550,10 +551,7 @@ struct Deformer::Impl {
     detail::MethodEnergy& energy = newton_energy ? *newton_energy : *main.energy;
     const CVec& values = newton_energy ? newton_values : main.values;
     const std::size_t n = u.size();
-    auto dot = [n](const CVec& a, const CVec& b) {
-      return detail::parallel_chunk_sum(
-          n, [&](std::size_t i) { return a[i].real() * b[i].real() + a[i].imag() * b[i].imag(); });
-    };
+    auto dot = [](const CVec& a, const CVec& b) { return detail::LbfgsHistory<CVec>::dot(a, b); };
     auto energy_at = [&](std::span<const Complex> z) {
       return soft_energy(z, targets) + energy.local_step(z);
     };
@@ -563,36 +561,23 @@ struct Deformer::Impl {
     gradient(energy, values, u, tc, rhs, g);
     int plateau_at = 0;
     res.stop_reason = StopReason::max_iterations;
-    const int depth = opt.lbfgs_history;
-    std::vector<CVec> S(sz(depth)), Y(sz(depth));
-    std::vector<double> rho(sz(depth)), alpha(sz(depth));
-    int stored = 0, newest = -1, last_factor = 0;
+    detail::LbfgsHistory<CVec> history(opt.lbfgs_history);
+    int last_factor = 0;
     bool need_factor = true;
     const int every = opt.hessian_every;
-    auto direction = [&] {  // d = −H g, H the factor's inverse corrected by the pairs since
-      for (std::size_t i = 0; i < n; ++i) d[i] = g[i];
-      for (int j = 0; j < stored; ++j) {
-        const int k = (newest - j + depth) % depth;
-        alpha[sz(k)] = rho[sz(k)] * dot(S[sz(k)], d);
-        const double ak = alpha[sz(k)];
-        const CVec& y = Y[sz(k)];
-        for (std::size_t i = 0; i < n; ++i) d[i] -= ak * y[i];
-      }
-      newton.solve(d, d);  // d := −H0⁻¹ q
-      for (int j = stored - 1; j >= 0; --j) {
-        const int k = (newest - j + depth) % depth;
-        const double beta = -rho[sz(k)] * dot(Y[sz(k)], d);  // d holds −r
-        const double ck = alpha[sz(k)] - beta;
-        const CVec& s = S[sz(k)];
-        for (std::size_t i = 0; i < n; ++i) d[i] -= ck * s[i];
-      }
+    // d = −H g, H the factor's inverse corrected by the pairs since it was made.
+    auto direction = [&] {
+      history.direction(g, d, [&](CVec& q) {
+        newton.solve(q, q);  // q := −H0⁻¹ q
+        for (Complex& v : q) v = -v;
+      });
     };
     for (int it = 1; it <= opt.max_iterations; ++it) {
       bool factored = false;
       auto refactor = [&] {
         newton.factorize(values, terms.elastic, opt.omega, u);
         ++res.factorizations;
-        stored = 0;
+        history.clear();
         last_factor = it;
         need_factor = false;
         factored = true;
@@ -629,23 +614,7 @@ struct Deformer::Impl {
         }
       }
       gradient(energy, values, cand, tc, rhs, g_new);
-      {
-        const int slot = (newest + 1) % depth;
-        CVec& sv = S[sz(slot)];
-        CVec& yv = Y[sz(slot)];
-        sv.resize(n);
-        yv.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-          sv[i] = cand[i] - u[i];
-          yv[i] = g_new[i] - g[i];
-        }
-        const double sy = dot(sv, yv);
-        if (sy > 1e-300 && std::isfinite(sy)) {
-          rho[sz(slot)] = 1.0 / sy;
-          newest = slot;
-          stored = std::min(stored + 1, depth);
-        }
-      }
+      history.push(u, cand, g, g_new);
       std::swap(g, g_new);
       const double move =
           std::sqrt(detail::parallel_chunk_max(n, [&](std::size_t i) { return norm2(cand[i] - u[i]); }));
@@ -670,14 +639,8 @@ struct Deformer::Impl {
   /// the history is dropped and the local/global step, a block descent, is taken instead.
   void iterate_lbfgs(CVec& u, std::span<const Complex> tc, std::span<const Vec2> targets, DeformResult& res) {
     const std::size_t n = u.size();
-    auto dot = [n](const CVec& a, const CVec& b) {
-      return detail::parallel_chunk_sum(
-          n, [&](std::size_t i) { return a[i].real() * b[i].real() + a[i].imag() * b[i].imag(); });
-    };
-    const int depth = opt.lbfgs_history;
-    std::vector<CVec> S(sz(depth)), Y(sz(depth));
-    std::vector<double> rho(sz(depth)), alpha(sz(depth));
-    int stored = 0, newest = -1;
+    auto dot = [](const CVec& a, const CVec& b) { return detail::LbfgsHistory<CVec>::dot(a, b); };
+    detail::LbfgsHistory<CVec> history(opt.lbfgs_history);
     const CVec zero_targets(handles.size(), Complex(0.0));
     CVec rhs(n), g(n), g_new(n), d(n), cand(n);
     double E = local_step(u, targets);
@@ -689,26 +652,10 @@ struct Deformer::Impl {
       solve_system(main, q, zero_targets, q);
     };
     for (int it = 1; it <= opt.max_iterations; ++it) {
-      // Two-loop recursion: d = −H g.
-      for (std::size_t i = 0; i < n; ++i) d[i] = -g[i];
-      for (int j = 0; j < stored; ++j) {
-        const int k = (newest - j + depth) % depth;
-        alpha[sz(k)] = rho[sz(k)] * dot(S[sz(k)], d);
-        const double ak = alpha[sz(k)];
-        const CVec& y = Y[sz(k)];
-        for (std::size_t i = 0; i < n; ++i) d[i] -= ak * y[i];
-      }
-      precondition(d);
-      for (int j = stored - 1; j >= 0; --j) {
-        const int k = (newest - j + depth) % depth;
-        const double beta = rho[sz(k)] * dot(Y[sz(k)], d);
-        const double ck = alpha[sz(k)] - beta;
-        const CVec& s = S[sz(k)];
-        for (std::size_t i = 0; i < n; ++i) d[i] += ck * s[i];
-      }
-      double slope = 2.0 * dot(g, d);  // dE/dt along d at t = 0
-      if (!(slope < 0.0) && stored > 0) {
-        stored = 0;  // the history misled: restart from the local/global direction
+      history.direction(g, d, precondition);  // d = −H g
+      double slope = 2.0 * dot(g, d);         // dE/dt along d at t = 0
+      if (!(slope < 0.0) && history.size() > 0) {
+        history.clear();  // the history misled: restart from the local/global direction
         for (std::size_t i = 0; i < n; ++i) d[i] = -g[i];
         precondition(d);
         slope = 2.0 * dot(g, d);
@@ -720,13 +667,13 @@ struct Deformer::Impl {
       for (int ls = 0; ls < 12 && !accepted; ++ls, t *= 0.5) {
         for (std::size_t i = 0; i < n; ++i) cand[i] = u[i] + t * d[i];
         E_new = local_step(cand, targets);
-        accepted =
-            std::isfinite(E_new) && (E_new <= E + 1e-4 * t * slope || (stored == 0 && ls == 0 && E_new <= E));
+        accepted = std::isfinite(E_new) &&
+                   (E_new <= E + 1e-4 * t * slope || (history.size() == 0 && ls == 0 && E_new <= E));
         if (accepted) break;
       }
       if (!accepted) {
         // Fall back on the local/global step from u (block descent: never raises the energy).
-        stored = 0;
+        history.clear();
         local_step(u, targets);
         gradient(u, tc, rhs, g);
         for (std::size_t i = 0; i < n; ++i) d[i] = -g[i];
@@ -741,22 +688,7 @@ struct Deformer::Impl {
         }
       }
       gradient(cand, tc, rhs, g_new);
-      // The new pair s = step, y = change of the gradient, kept when its curvature is positive.
-      const int slot = (newest + 1) % depth;
-      CVec& s = S[sz(slot)];
-      CVec& y = Y[sz(slot)];
-      s.resize(n);
-      y.resize(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        s[i] = cand[i] - u[i];
-        y[i] = g_new[i] - g[i];
-      }
-      const double sy = dot(s, y);
-      if (sy > 1e-300 && std::isfinite(sy)) {
-        rho[sz(slot)] = 1.0 / sy;
-        newest = slot;
-        stored = std::min(stored + 1, depth);
-      }
+      history.push(u, cand, g, g_new);  // kept when its curvature is positive
       const double move =
           std::sqrt(detail::parallel_chunk_max(n, [&](std::size_t i) { return norm2(cand[i] - u[i]); }));
       std::swap(u, cand);
