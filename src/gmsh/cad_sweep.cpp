@@ -17,6 +17,8 @@
 #include <rigidsweep/mesh/topology.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
 #include <rigidsweep/quality/planar.hpp>
+#include <rigidsweep/sweep/cad_groups.hpp>
+#include <rigidsweep/sweep/cad_session.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
 #include <rigidsweep/sweep/layers.hpp>
 #include <set>
@@ -166,7 +168,9 @@ public:
   CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadSweepResult& result, GmshClock& clock)
       : spec_(spec), cls_(cls), res_(result), clock_(clock), topo_(cls.topology) {}
 
-  void run();
+  /// Sweeps the volumes `vols` (indices into the classification: one group, or several that
+  /// share no CAD entity with the others), from a fresh node store.
+  void run(const std::vector<std::size_t>& vols);
   /// Second-order nodes (after run()): mid nodes of edges along a CAD curve, and of edges and
   /// faces of the caps' and linking faces' quads, projected onto that curve or surface.
   HighOrderReport second_order(HexElement element);
@@ -1021,16 +1025,18 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   res_.times.assembly += w.seconds();
 }
 
-void CadSweeper::run() {
+void CadSweeper::run(const std::vector<std::size_t>& vols) {
   const std::size_t nv = cls_.volumes.size();
-  for (const CadVolumeClass& c : cls_.volumes)
+  for (std::size_t i : vols) {
+    const CadVolumeClass& c = cls_.volumes[i];
     if (!c.sweepable)
       throw InvalidInputError(
           fmt::format("{}: volume {} ('{}') cannot be swept: {}", topo_.file, c.volume, c.name, c.reason));
+  }
   // A shared cap is meshed once: by Gmsh when it is a source only, else it is the target of the
   // volume before in the stack. Order: a volume after the one whose target is its source.
   std::map<int, std::size_t> target_of;
-  for (std::size_t i = 0; i < nv; ++i) {
+  for (std::size_t i : vols) {
     const int t = cls_.volumes[i].target;
     if (target_of.count(t))
       throw InvalidInputError(fmt::format(
@@ -1040,25 +1046,24 @@ void CadSweeper::run() {
     target_of[t] = i;
   }
   std::vector<int> meshed;
-  std::vector<std::size_t> order, pending;
+  std::vector<std::size_t> order;
   std::vector<bool> placed(nv, false);
-  for (std::size_t i = 0; i < nv; ++i)
+  for (std::size_t i : vols)
     if (!target_of.count(cls_.volumes[i].source)) {
       meshed.push_back(cls_.volumes[i].source);
       order.push_back(i);
       placed[i] = true;
     }
   for (std::size_t k = 0; k < order.size(); ++k) {
-    auto it = std::find_if(cls_.volumes.begin(), cls_.volumes.end(), [&](const CadVolumeClass& c) {
-      return c.source == cls_.volumes[order[k]].target;
+    auto it = std::find_if(vols.begin(), vols.end(), [&](std::size_t j) {
+      return cls_.volumes[j].source == cls_.volumes[order[k]].target;
     });
-    if (it != cls_.volumes.end() && !placed[sz(static_cast<Index>(it - cls_.volumes.begin()))]) {
-      const std::size_t n = static_cast<std::size_t>(it - cls_.volumes.begin());
-      placed[n] = true;
-      order.push_back(n);
+    if (it != vols.end() && !placed[*it]) {
+      placed[*it] = true;
+      order.push_back(*it);
     }
   }
-  for (std::size_t i = 0; i < nv; ++i)
+  for (std::size_t i : vols)
     if (!placed[i])
       throw InvalidInputError(fmt::format(
           "{}: volume '{}' is part of a closed ring of stacked volumes; choose a source to break it",
@@ -1072,18 +1077,24 @@ void CadSweeper::run() {
     return a.classification.volume < b.classification.volume;
   });
   res_.mesh.nodes = std::move(nodes_.x);
-  res_.mesh.volume_name = nv == 1 ? cls_.volumes[0].name : "volumes";
-  for (const CadVolumeClass& c : cls_.volumes) res_.mesh.block_names.push_back(c.name);
-  if (nv == 1) {
-    res_.mesh.block.clear();
-    res_.mesh.block_names.clear();
-  }
   // Nodes no hex uses would be dropped by nothing else: fail loudly (a bug, not a user error).
   std::vector<char> used(res_.mesh.nodes.size(), 0);
   for (const Hex& h : res_.mesh.hexes)
     for (Index v : h) used[sz(v)] = 1;
   for (std::size_t k = 0; k < used.size(); ++k)
     if (!used[k]) throw Error(fmt::format("CAD sweep: node {} is used by no hex", k));
+}
+
+/// Blocks are the classification's volumes, named; one volume is one unnamed block.
+void name_blocks(HexMesh& mesh, const CadClassification& cls) {
+  const std::size_t nv = cls.volumes.size();
+  mesh.volume_name = nv == 1 ? cls.volumes[0].name : "volumes";
+  mesh.block_names.clear();
+  for (const CadVolumeClass& c : cls.volumes) mesh.block_names.push_back(c.name);
+  if (nv == 1) {
+    mesh.block.clear();
+    mesh.block_names.clear();
+  }
 }
 
 Index auto_layers(const CadTopology& topo, const CadVolumeClass& c, double size) {
@@ -1269,74 +1280,258 @@ HighOrderReport CadSweeper::second_order(HexElement element) {
   return elevate_hex_order(res_.mesh, element, place);
 }
 
-CadSweepResult sweep_cad(const CadSweepSpec& spec) {
-  return in_gmsh(spec.file, [&] {
-    util::Stopwatch total;
-    GmshClock clock;
-    CadSweepResult res;
-    res.classification = classify_in_session(spec, clock);
-    res.times.import = res.classification.import_seconds;
-    res.times.classify = res.classification.classify_seconds;
-    CadSweeper sweeper(spec, res.classification, res, clock);
-    sweeper.run();
-    util::Stopwatch w;
-    const std::vector<double> sj = hex_scaled_jacobians(res.mesh);
-    res.times.check = w.seconds();
-    Index inverted = 0, worst = -1;
-    for (std::size_t k = 0; k < sj.size(); ++k) {
-      if (!(sj[k] > 0.0)) ++inverted;
-      if (worst < 0 || sj[k] < sj[sz(worst)]) worst = static_cast<Index>(k);
+namespace {
+
+/// One group's pass: a fresh sweeper (fresh node store) over a cleared Gmsh mesh, so the group's
+/// mesh does not depend on what else ran in this process; then its hexes are checked and, for
+/// hex20 / hex27, given their mid nodes. Blocks are the classification's volume indices.
+CadSweepResult sweep_one_group(const CadSweepSpec& spec, CadClassification& cls,
+                               const std::vector<std::size_t>& vols, GmshClock& clock) {
+  util::Stopwatch total;
+  const double in_gmsh_before = clock.seconds;
+  gmsh::model::mesh::clear();
+  CadSweepResult res;
+  CadSweeper sweeper(spec, cls, res, clock);
+  sweeper.run(vols);
+  util::Stopwatch w;
+  const std::vector<double> sj = hex_scaled_jacobians(res.mesh);
+  res.times.check = w.seconds();
+  Index inverted = 0, worst = -1;
+  for (std::size_t k = 0; k < sj.size(); ++k) {
+    if (!(sj[k] > 0.0)) ++inverted;
+    if (worst < 0 || sj[k] < sj[sz(worst)]) worst = static_cast<Index>(k);
+  }
+  std::map<Index, CadVolumeReport*> report_of;  // block (volume index) -> its report
+  for (CadVolumeReport& v : res.volumes) {
+    v.min_scaled_jacobian = 2.0;
+    v.worst_hex = -1;
+    for (std::size_t b = 0; b < cls.volumes.size(); ++b)
+      if (cls.volumes[b].volume == v.classification.volume) report_of[static_cast<Index>(b)] = &v;
+  }
+  for (std::size_t k = 0; k < sj.size(); ++k) {
+    CadVolumeReport& v = *report_of.at(res.mesh.block[k]);
+    if (sj[k] < v.min_scaled_jacobian) {
+      v.min_scaled_jacobian = sj[k];
+      v.worst_hex = static_cast<Index>(k);
     }
-    for (CadVolumeReport& v : res.volumes) {
-      v.min_scaled_jacobian = 2.0;
-      v.worst_hex = -1;
+  }
+  for (const auto& [b, v] : report_of) {
+    const LayerHexQuality lq = layer_hex_quality(sj, res.mesh.layer, res.mesh.block, b);
+    v->per_layer_min_sj = lq.min_sj;
+    v->per_layer_mean_sj = lq.mean_sj;
+    v->interior_layers_ok = lq.interior_ok;
+    v->worst_interior_layer = lq.worst_interior_layer;
+    if (!lq.interior_ok) v->notes.push_back(layer_quality_note(lq));
+  }
+  res.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
+  if (inverted > 0) {
+    // Named within its volume: the same in a serial run and on any rank (docs/MPI.md).
+    const Index b = res.mesh.block[sz(worst)];
+    Index first = worst;
+    while (first > 0 && res.mesh.block[sz(first - 1)] == b) --first;
+    throw NoValidResultError(
+        fmt::format(
+            "{}: {} of {} hexes of volume '{}' are inverted (worst: its hex {}, layer {}, scaled Jacobian "
+            "{:.3g}); try more layers or a smaller size",
+            spec.file, inverted, report_of.at(b)->hexes, cls.volumes[sz(b)].name, worst - first,
+            res.mesh.layer[sz(worst)], sj[sz(worst)]),
+        worst - first);
+  }
+  if (spec.element != HexElement::hex8) {
+    util::Stopwatch h;
+    res.high_order = sweeper.second_order(spec.element);
+    res.times.assembly += h.seconds();
+  }
+  res.times.in_gmsh = clock.seconds - in_gmsh_before;
+  res.times.total = total.seconds();
+  return res;
+}
+
+/// Adds the figures of one group's pass to the whole run's.
+void add_times(CadSweepTimes& t, const CadSweepTimes& g) {
+  t.surface_meshing += g.surface_meshing;
+  t.linking += g.linking;
+  t.projection += g.projection;
+  t.layers += g.layers;
+  t.assembly += g.assembly;
+  t.check += g.check;
+  t.in_gmsh += g.in_gmsh;
+  t.total += g.total;
+}
+
+}  // namespace
+
+CadSweepResult concatenate_cad_results(std::vector<CadSweepResult>&& parts, const CadClassification& cls) {
+  CadSweepResult out;
+  out.classification = cls;
+  out.times.import = cls.import_seconds;
+  out.times.classify = cls.classify_seconds;
+  out.times.total = cls.import_seconds + cls.classify_seconds;
+  HexMesh& m = out.mesh;
+  if (!parts.empty()) {
+    m.nodes_per_hex = parts.front().mesh.nodes_per_hex;
+    out.high_order.element = parts.front().high_order.element;
+  }
+  // Second-order meshes keep their corner nodes first (HexMesh): every part's corners, then every
+  // part's mid nodes. A part's corners are the nodes its linear hexes use: 0 .. nc - 1.
+  std::vector<Index> n_corner(parts.size()), corner_at(parts.size()), mid_at(parts.size());
+  Index corners = 0, mids = 0;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const HexMesh& pm = parts[p].mesh;
+    if (pm.nodes_per_hex != m.nodes_per_hex)
+      throw InvalidInputError("CAD sweep: the groups' meshes have different kinds of hexahedra");
+    Index nc = 0;
+    if (pm.nodes_per_hex == 8)
+      nc = pm.n_nodes();
+    else
+      for (const Hex& h : pm.hexes)
+        for (Index v : h) nc = std::max(nc, v + 1);
+    n_corner[p] = nc;
+    corner_at[p] = corners;
+    mid_at[p] = mids;
+    corners += nc;
+    mids += pm.n_nodes() - nc;
+  }
+  m.nodes.resize(sz(corners + mids));
+  Index hex_at = 0;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    CadSweepResult& r = parts[p];
+    HexMesh& pm = r.mesh;
+    const Index nc = n_corner[p], ca = corner_at[p], ma = corners + mid_at[p];
+    const auto node = [&](Index v) { return v < nc ? ca + v : ma + (v - nc); };
+    for (Index v = 0; v < pm.n_nodes(); ++v) m.nodes[sz(node(v))] = pm.nodes[sz(v)];
+    for (Hex h : pm.hexes) {
+      for (Index& v : h) v = node(v);
+      m.hexes.push_back(h);
     }
-    for (std::size_t k = 0; k < sj.size(); ++k) {
-      const Index b = res.mesh.block.empty() ? 0 : res.mesh.block[k];
-      const int tag = res.classification.volumes[sz(b)].volume;
-      for (CadVolumeReport& v : res.volumes)
-        if (v.classification.volume == tag && sj[k] < v.min_scaled_jacobian) {
-          v.min_scaled_jacobian = sj[k];
-          v.worst_hex = static_cast<Index>(k);
-        }
+    for (Hex27 h : pm.hexes2) {
+      for (Index& v : h) v = node(v);
+      m.hexes2.push_back(h);
     }
-    for (CadVolumeReport& v : res.volumes) {
-      Index b = 0;
-      while (sz(b) + 1 < res.classification.volumes.size() &&
-             res.classification.volumes[sz(b)].volume != v.classification.volume)
-        ++b;
-      const LayerHexQuality lq = layer_hex_quality(sj, res.mesh.layer, res.mesh.block, b);
-      v.per_layer_min_sj = lq.min_sj;
-      v.per_layer_mean_sj = lq.mean_sj;
-      v.interior_layers_ok = lq.interior_ok;
-      v.worst_interior_layer = lq.worst_interior_layer;
-      if (!lq.interior_ok) v.notes.push_back(layer_quality_note(lq));
+    m.layer.insert(m.layer.end(), pm.layer.begin(), pm.layer.end());
+    m.block.insert(m.block.end(), pm.block.begin(), pm.block.end());
+    for (FaceGroup& g : pm.surfaces) {
+      for (Quad& q : g.quads)
+        for (Index& v : q) v = node(v);
+      for (Index& h : g.hex) h += hex_at;
+      m.surfaces.push_back(std::move(g));
     }
-    res.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
-    if (inverted > 0) {
-      const Index b = res.mesh.block.empty() ? 0 : res.mesh.block[sz(worst)];
-      throw NoValidResultError(
-          fmt::format(
-              "{}: {} of {} hexes are inverted (worst: hex {} of volume '{}', layer {}, scaled Jacobian "
-              "{:.3g}); try more layers or a smaller size",
-              spec.file, inverted, res.mesh.n_hexes(), worst, res.classification.volumes[sz(b)].name,
-              res.mesh.layer[sz(worst)], sj[sz(worst)]),
-          worst);
+    out.surface_face.insert(out.surface_face.end(), r.surface_face.begin(), r.surface_face.end());
+    for (NodeGroup& g : pm.node_sets) {
+      for (Index& v : g.nodes) v = node(v);
+      m.node_sets.push_back(std::move(g));
     }
-    if (spec.element != HexElement::hex8) {
-      util::Stopwatch h;
-      res.high_order = sweeper.second_order(spec.element);
-      res.times.assembly += h.seconds();
-      if (res.high_order.straightened_hexes > 0)
-        res.notes.push_back(
-            fmt::format("{}: {} hexes folded at a Gauss point with their curved mid nodes and "
-                        "were kept straight",
-                        hex_element_name(spec.element), res.high_order.straightened_hexes));
+    for (CellField& f : pm.cell_fields) {
+      auto it = std::find_if(m.cell_fields.begin(), m.cell_fields.end(),
+                             [&](const CellField& x) { return x.name == f.name; });
+      if (it == m.cell_fields.end()) {
+        if (p != 0) throw InvalidInputError("CAD sweep: the groups' meshes have different cell fields");
+        m.cell_fields.push_back(std::move(f));
+      } else {
+        it->values.insert(it->values.end(), f.values.begin(), f.values.end());
+      }
     }
-    res.times.in_gmsh = clock.seconds;
-    res.times.total = total.seconds();
-    return res;
+    for (CadVolumeReport& v : r.volumes) {
+      if (v.worst_hex >= 0) v.worst_hex += hex_at;
+      out.volumes.push_back(std::move(v));
+    }
+    add_times(out.times, r.times);
+    out.notes.insert(out.notes.end(), r.notes.begin(), r.notes.end());
+    HighOrderReport& ho = out.high_order;
+    ho.mid_edge_nodes += r.high_order.mid_edge_nodes;
+    ho.curved_edges += r.high_order.curved_edges;
+    ho.curved_faces += r.high_order.curved_faces;
+    ho.straightened_hexes += r.high_order.straightened_hexes;
+    ho.nonpositive_hexes += r.high_order.nonpositive_hexes;
+    ho.min_jacobian_ratio = std::min(ho.min_jacobian_ratio, r.high_order.min_jacobian_ratio);
+    hex_at += pm.n_hexes();
+  }
+  for (const CellField& f : m.cell_fields)
+    if (static_cast<Index>(f.values.size()) != m.n_hexes())
+      throw InvalidInputError(fmt::format("CAD sweep: cell field '{}' is missing in a group", f.name));
+  std::sort(out.volumes.begin(), out.volumes.end(), [](const CadVolumeReport& a, const CadVolumeReport& b) {
+    return a.classification.volume < b.classification.volume;
   });
+  name_blocks(m, cls);
+  if (out.high_order.element != HexElement::hex8 && out.high_order.straightened_hexes > 0)
+    out.notes.push_back(
+        fmt::format("{}: {} hexes folded at a Gauss point with their curved mid nodes and "
+                    "were kept straight",
+                    hex_element_name(out.high_order.element), out.high_order.straightened_hexes));
+  return out;
+}
+
+struct CadSweepSession::Impl {
+  std::unique_lock<std::mutex> lock{gmsh_detail::gmsh_mutex()};
+  gmsh_detail::GmshSession session;
+  CadSweepSpec spec;
+  CadClassification cls;
+  std::vector<CadSweepGroup> groups;
+  GmshClock clock;
+};
+
+template <class F>
+auto CadSweepSession::guarded(F&& f) const {
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::string& e) {
+    throw NoValidResultError(fmt::format("{}: the CAD kernel (Gmsh) failed: {}", impl_->spec.file, e));
+  }
+}
+
+CadSweepSession::CadSweepSession(const CadSweepSpec& spec) : impl_(std::make_unique<Impl>()) {
+  impl_->spec = spec;
+  guarded([&] {
+    impl_->cls = classify_in_session(impl_->spec, impl_->clock);
+    impl_->groups = cad_sweep_groups(impl_->cls);
+    return 0;
+  });
+}
+
+CadSweepSession::~CadSweepSession() = default;
+
+const CadClassification& CadSweepSession::classification() const {
+  return impl_->cls;
+}
+
+const std::vector<CadSweepGroup>& CadSweepSession::groups() const {
+  return impl_->groups;
+}
+
+void CadSweepSession::check_sweepable() const {
+  for (const CadVolumeClass& c : impl_->cls.volumes)
+    if (!c.sweepable)
+      throw InvalidInputError(fmt::format("{}: volume {} ('{}') cannot be swept: {}",
+                                          impl_->cls.topology.file, c.volume, c.name, c.reason));
+}
+
+CadSweepResult CadSweepSession::sweep_group(std::size_t group) {
+  if (group >= impl_->groups.size())
+    throw InvalidInputError(
+        fmt::format("{}: no group {} (the model has {})", impl_->spec.file, group, impl_->groups.size()));
+  return guarded(
+      [&] { return sweep_one_group(impl_->spec, impl_->cls, impl_->groups[group].volumes, impl_->clock); });
+}
+
+CadSweepResult CadSweepSession::sweep_groups(std::span<const std::size_t> groups) {
+  std::vector<CadSweepResult> parts;
+  for (std::size_t g : groups) parts.push_back(sweep_group(g));
+  CadSweepResult res = concatenate_cad_results(std::move(parts), impl_->cls);
+  res.times.in_gmsh = impl_->clock.seconds;  // with the import's share
+  return res;
+}
+
+CadSweepResult sweep_cad(const CadSweepSpec& spec) {
+  util::Stopwatch total;
+  CadSweepSession session(spec);
+  session.check_sweepable();
+  std::vector<std::size_t> all(session.groups().size());
+  for (std::size_t g = 0; g < all.size(); ++g) all[g] = g;
+  CadSweepResult res = session.sweep_groups(all);
+  res.times.total = total.seconds();
+  return res;
 }
 
 }  // namespace rigidsweep
