@@ -113,6 +113,18 @@ if(RIGIDSWEEP_WITH_GMSH)
   endif()
 endif()
 
+# ---- MPI (docs/MPI.md): rigidsweep-mpi, the CAD sweep across ranks; on when MPI for C++ is found
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  option(RIGIDSWEEP_WITH_MPI "Build rigidsweep-mpi (OpenMPI; needs the Gmsh module)" ON)
+else()
+  option(RIGIDSWEEP_WITH_MPI "Build rigidsweep-mpi (OpenMPI; needs the Gmsh module)" OFF)
+  if(RIGIDSWEEP_WITH_MPI)
+    message(STATUS "MPI for C++ not found (libopenmpi-dev): rigidsweep-mpi is not built")
+    set(RIGIDSWEEP_WITH_MPI OFF)
+  endif()
+endif()
+
 # ---- command-line tool ------------------------------------------------------------------------
 add_subdirectory(apps)
 # ---- Python module (before tests/, whose python/ folder checks for its target) ---------------

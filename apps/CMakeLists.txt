@@ -86,3 +86,8 @@ endif()
 
 # `cmake --install`: the CLI into <prefix>/bin (component cli; cmake/install.cmake has the rest).
 install(TARGETS rigidsweep_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)
+
+# ---- rigidsweep-mpi (docs/MPI.md): MPI for C++ and the Gmsh module ----------------------------
+if(RIGIDSWEEP_WITH_MPI AND TARGET rigidsweep_gmsh)
+  add_subdirectory(mpi)
+endif()

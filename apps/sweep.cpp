@@ -20,6 +20,7 @@
 #include <sstream>
 #include <string>
 
+#include "cad_cli.hpp"
 #include "cli_common.hpp"
 #include "subcommands.hpp"
 
@@ -50,15 +51,7 @@ struct SweepArgs {
 
 /// --order / --element on top of the spec's element (the same rules as the spec's keys).
 HexElement element_override(const CLI::App& sub, const SweepArgs& a, HexElement from_spec) {
-  const bool order = sub.count("--order") > 0, element = sub.count("--element") > 0;
-  if (!order && !element) return from_spec;
-  if (order && a.order != 1 && a.order != 2)
-    throw CliError(fmt::format("--order must be 1 or 2, got {}", a.order));
-  if (!element) return a.order == 2 ? HexElement::hex20 : HexElement::hex8;
-  const HexElement e = parse_hex_element(a.element);
-  if (order && (a.order == 1) != (e == HexElement::hex8))
-    throw CliError(fmt::format("--element {} does not have --order {}", a.element, a.order));
-  return e;
+  return cli::element_override(sub, a.order, a.element, from_spec);
 }
 
 bool given_size(const CLI::App& sub) {
@@ -266,27 +259,11 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     spec = read_cad_sweep_spec(spec_path);
   else
     spec.file = a.spec;
-  auto given = [&](const char* name) { return sub.count(name) > 0; };
-  if (given("--projection")) spec.projection = parse_projection_method(a.projection);
-  if (a.no_optimize) {
-    spec.shape.optimize = false;
-    spec.shape.source = false;
-    spec.untangle.shape_optimize = false;
-  }
-  if (a.no_slide) spec.shape.options.slide_boundary = false;
-  if (given("--layers")) {
-    if (a.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", a.layers));
-    spec.layers = a.layers;
-    for (auto& [k, v] : spec.volumes) v.layers = 0;
-  }
-  if (given("--size")) {
-    if (!(a.size > 0.0))
-      throw CliError(fmt::format("--size must be a positive element size, got {}", a.size));
-    spec.size = a.size;
-  }
-  if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
-  if (given("--twist")) throw CliError("--twist applies to a spec with a path, not to a CAD sweep");
-  spec.element = element_override(sub, a, spec.element);
+  // The CAD flags are bound as rigidsweep-mpi binds them (apps/cad_cli.cpp).
+  bind_cad_flags(sub,
+                 CadFlags{a.projection, a.layers_method, a.layers, a.size, a.no_optimize, a.no_slide, a.order,
+                          a.element},
+                 spec);
   const double read_seconds = read_clock.seconds();
 #ifndef RIGIDSWEEP_HAVE_GMSH
   (void)read_seconds;

@@ -1,0 +1,530 @@
+// rigidsweep-mpi: the CAD sweep of an assembly across MPI ranks (docs/MPI.md).
+//
+//   mpirun -np N rigidsweep-mpi sweep assembly.step -o out.msh --gather [--size H] [--layers L]
+//          [--report r.json]
+//
+// Every rank imports the file (meshing needs Gmsh's OCC model) and classifies it; rank 0's
+// classification and groups decide (the others check that theirs agree). Groups of touching
+// volumes go to ranks by greedy longest-processing-time on their cost; each rank sweeps its
+// groups, each in a fresh pass; the results are gathered to rank 0, which concatenates them in
+// group order (so any N gives the same file) and writes one ordinary file. A failure on any rank
+// is agreed on by all (Allreduce) after every phase: rank 0 prints the message of the first
+// failing group and every rank exits with its code; nothing is written.
+#include <fmt/format.h>
+#include <mpi.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <climits>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <new>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <rigidsweep/config/sweep_spec.hpp>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/mesh_io.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/sweep/cad_groups.hpp>
+#include <rigidsweep/sweep/cad_session.hpp>
+#include <string>
+#include <vector>
+
+#include "../cad_cli.hpp"
+#include "../cli_common.hpp"
+#include "part.hpp"
+#include "serialize.hpp"
+
+namespace rigidsweep::mpi {
+namespace {
+
+namespace fs = std::filesystem;
+using cli::CliError;
+using util::Stopwatch;
+
+constexpr const char* kName = "rigidsweep-mpi";
+
+struct Failure {
+  int code = 4;
+  std::string message;
+};
+
+int exit_code_of(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::invalid_input:
+      return 1;
+    case ErrorKind::no_valid_result:
+      return 2;
+    case ErrorKind::io:
+      return 3;
+    case ErrorKind::internal:
+      break;
+  }
+  return 4;
+}
+
+/// Runs f; an exception becomes a Failure with the code `rigidsweep` would exit with
+/// (docs/EXIT_CODES.md).
+template <class F>
+std::optional<Failure> attempt(F&& f) {
+  try {
+    f();
+    return std::nullopt;
+  } catch (const CliError& e) {
+    return Failure{1, e.what()};
+  } catch (const Error& e) {
+    return Failure{exit_code_of(e.kind()), e.what()};
+  } catch (const fs::filesystem_error& e) {
+    return Failure{3, e.what()};
+  } catch (const std::bad_alloc&) {
+    return Failure{4, "out of memory"};
+  } catch (const std::exception& e) {
+    return Failure{4, e.what()};
+  }
+}
+
+class Comm {
+public:
+  Comm() {
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  }
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool root() const { return rank_ == 0; }
+
+  /// Collective: every rank passes its failure (or none) and the failure's key (its place in the
+  /// run: a group index, or 0). \returns the failure with the smallest key (then the lowest rank),
+  /// the same on every rank; nullopt when no rank failed.
+  std::optional<Failure> agree(const std::optional<Failure>& mine, long long key = 0) const {
+    long long k = mine ? key : LLONG_MAX, least = LLONG_MAX;
+    MPI_Allreduce(&k, &least, 1, MPI_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
+    if (least == LLONG_MAX) return std::nullopt;
+    int r = mine && key == least ? rank_ : INT_MAX, owner = INT_MAX;
+    MPI_Allreduce(&r, &owner, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    Failure f = mine && owner == rank_ ? *mine : Failure{};
+    std::string text = f.message;
+    broadcast(text, owner);
+    MPI_Bcast(&f.code, 1, MPI_INT, owner, MPI_COMM_WORLD);
+    f.message = text;
+    return f;
+  }
+
+  void broadcast(std::string& s, int from) const {
+    std::uint64_t n = s.size();
+    MPI_Bcast(&n, 1, MPI_UINT64_T, from, MPI_COMM_WORLD);
+    s.resize(n);
+    send_chunks_bcast(s.data(), n, from);
+  }
+
+  /// Rank 0 receives every other rank's bytes, in rank order (chunks of at most 1 GiB, so any
+  /// size passes MPI's int counts). \returns, on rank 0, one buffer per rank (its own included).
+  std::vector<Bytes> gather(Bytes mine) const {
+    constexpr std::uint64_t chunk = 1ull << 30;
+    std::vector<Bytes> all;
+    if (!root()) {
+      std::uint64_t n = mine.size();
+      MPI_Send(&n, 1, MPI_UINT64_T, 0, 1, MPI_COMM_WORLD);
+      for (std::uint64_t at = 0; at < n; at += chunk)
+        MPI_Send(mine.data() + at, static_cast<int>(std::min(chunk, n - at)), MPI_BYTE, 0, 2, MPI_COMM_WORLD);
+      return all;
+    }
+    all.resize(static_cast<std::size_t>(size_));
+    all[0] = std::move(mine);
+    for (int r = 1; r < size_; ++r) {
+      std::uint64_t n = 0;
+      MPI_Recv(&n, 1, MPI_UINT64_T, r, 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      Bytes& b = all[static_cast<std::size_t>(r)];
+      b.resize(n);
+      for (std::uint64_t at = 0; at < n; at += chunk)
+        MPI_Recv(b.data() + at, static_cast<int>(std::min(chunk, n - at)), MPI_BYTE, r, 2, MPI_COMM_WORLD,
+                 MPI_STATUS_IGNORE);
+    }
+    return all;
+  }
+
+  /// Every rank's values, on every rank (rank-major).
+  std::vector<double> allgather(const std::vector<double>& mine) const {
+    std::vector<double> all(mine.size() * static_cast<std::size_t>(size_));
+    MPI_Allgather(mine.data(), static_cast<int>(mine.size()), MPI_DOUBLE, all.data(),
+                  static_cast<int>(mine.size()), MPI_DOUBLE, MPI_COMM_WORLD);
+    return all;
+  }
+
+private:
+  void send_chunks_bcast(char* data, std::uint64_t n, int from) const {
+    constexpr std::uint64_t chunk = 1ull << 30;
+    for (std::uint64_t at = 0; at < n; at += chunk)
+      MPI_Bcast(data + at, static_cast<int>(std::min(chunk, n - at)), MPI_CHAR, from, MPI_COMM_WORLD);
+  }
+  int rank_ = 0, size_ = 1;
+};
+
+struct Args {
+  std::string input;
+  std::string output;
+  std::string report;
+  bool gather = false;
+  bool quiet = false;
+  cli::CadFlags cad;
+};
+
+/// What the classification decided, as text: every rank compares its own with rank 0's.
+std::string digest(const CadClassification& cls, const std::vector<CadSweepGroup>& groups) {
+  std::string d = fmt::format("size {:a}; ", cls.size);
+  for (std::size_t i = 0; i < cls.volumes.size(); ++i) {
+    const CadVolumeClass& c = cls.volumes[i];
+    d += fmt::format("{} {} {} {} {} {}; ", c.volume, c.sweepable, c.source, c.target,
+                     i < cls.layers.size() ? cls.layers[i] : -1, c.linking.size());
+  }
+  for (const CadSweepGroup& g : groups) {
+    d += "[";
+    for (std::size_t v : g.volumes) d += fmt::format("{} ", v);
+    d += fmt::format("{:a}]", g.cost);
+  }
+  return d;
+}
+
+/// Per rank, the figures the report merges.
+struct RankFigures {
+  double import = 0.0, classify = 0.0, sweep = 0.0, groups = 0.0, hexes = 0.0, in_gmsh = 0.0;
+  std::vector<double> values() const { return {import, classify, sweep, groups, hexes, in_gmsh}; }
+};
+constexpr std::size_t kFigures = 6;
+
+struct Merged {
+  CadSweepResult result;
+  std::vector<int> rank_of_group;
+  std::vector<std::vector<double>> ranks;  // per rank: RankFigures::values()
+  double gather_seconds = 0.0, write_seconds = 0.0, total_seconds = 0.0;
+  QualityReport quality;
+};
+
+std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m,
+                        const std::vector<CadSweepGroup>& groups, double write_seconds) {
+  SweepReportContext context;
+  context.version = RIGIDSWEEP_VERSION;
+  context.output_file = a.output;
+  context.write_seconds = write_seconds;
+  context.quality = &m.quality;
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(cad_sweep_report_json(spec, m.result, context));
+  const CadClassification& cls = m.result.classification;
+  std::vector<int> rank_of_volume(cls.volumes.size(), -1);
+  nlohmann::ordered_json jg = nlohmann::ordered_json::array();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    nlohmann::ordered_json names = nlohmann::ordered_json::array();
+    for (std::size_t v : groups[g].volumes) {
+      names.push_back(cls.volumes[v].name);
+      rank_of_volume[v] = m.rank_of_group[g];
+    }
+    jg.push_back({{"group", g}, {"volumes", names}, {"cost", groups[g].cost}, {"rank", m.rank_of_group[g]}});
+  }
+  nlohmann::ordered_json jv = nlohmann::ordered_json::array();
+  for (const CadVolumeReport& v : m.result.volumes) {
+    std::size_t i = 0;
+    while (i + 1 < cls.volumes.size() && cls.volumes[i].volume != v.classification.volume) ++i;
+    jv.push_back({{"volume", v.classification.volume},
+                  {"name", v.classification.name},
+                  {"layers", v.layers},
+                  {"hexes", v.hexes},
+                  {"min_scaled_jacobian", v.min_scaled_jacobian},
+                  {"rank", rank_of_volume[i]}});
+  }
+  const auto stage = [&](std::size_t k) {
+    double mx = 0.0, sum = 0.0;
+    for (const std::vector<double>& r : m.ranks) {
+      mx = std::max(mx, r[k]);
+      sum += r[k];
+    }
+    return nlohmann::ordered_json{{"max", mx}, {"sum", sum}};
+  };
+  nlohmann::ordered_json jr = nlohmann::ordered_json::array();
+  for (std::size_t r = 0; r < m.ranks.size(); ++r)
+    jr.push_back({{"rank", r},
+                  {"groups", static_cast<long long>(m.ranks[r][3])},
+                  {"hexes", static_cast<long long>(m.ranks[r][4])},
+                  {"import", m.ranks[r][0]},
+                  {"classify", m.ranks[r][1]},
+                  {"sweep", m.ranks[r][2]},
+                  {"in_gmsh", m.ranks[r][5]}});
+  j["mpi"] = {{"ranks", m.ranks.size()},
+              {"groups", jg},
+              {"volumes", jv},
+              {"stages",
+               {{"import", stage(0)},
+                {"classify", stage(1)},
+                {"sweep", stage(2)},
+                {"gather", m.gather_seconds},
+                {"write", write_seconds}}},
+              {"per_rank", jr},
+              {"total", m.total_seconds}};
+  return j.dump(2) + "\n";
+}
+
+void print_summary(const Args& a, const Merged& m, const std::vector<CadSweepGroup>& groups) {
+  const CadClassification& cls = m.result.classification;
+  fmt::print("{} sweep: {} on {} rank{}\n", kName, a.input, m.ranks.size(), m.ranks.size() == 1 ? "" : "s");
+  fmt::print("  model         {} volume{} in {} group{}, size {}\n", cls.volumes.size(),
+             cls.volumes.size() == 1 ? "" : "s", groups.size(), groups.size() == 1 ? "" : "s",
+             cli::short_number(cls.size));
+  std::vector<int> rank_of_volume(cls.volumes.size(), -1);
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (std::size_t v : groups[g].volumes) rank_of_volume[v] = m.rank_of_group[g];
+  for (const CadVolumeReport& v : m.result.volumes) {
+    std::size_t i = 0;
+    while (i + 1 < cls.volumes.size() && cls.volumes[i].volume != v.classification.volume) ++i;
+    fmt::print("  volume '{}'  {} layers, {} hexes, min SJ {}, rank {}\n", v.classification.name, v.layers,
+               v.hexes, cli::short_number(v.min_scaled_jacobian), rank_of_volume[i]);
+  }
+  double imax = 0.0, cmax = 0.0, smax = 0.0, ssum = 0.0;
+  for (const std::vector<double>& r : m.ranks) {
+    imax = std::max(imax, r[0]);
+    cmax = std::max(cmax, r[1]);
+    smax = std::max(smax, r[2]);
+    ssum += r[2];
+  }
+  fmt::print("  hexes         {} hexes, {} nodes, scaled Jacobian min {} mean {}\n", m.result.mesh.n_hexes(),
+             m.result.mesh.n_nodes(), cli::short_number(m.quality.scaled_jacobian.min),
+             cli::short_number(m.quality.scaled_jacobian.mean));
+  fmt::print(
+      "  time          import {:.3f} s, classify {:.3f} s (max over ranks), sweep {:.3f} s max / {:.3f} s "
+      "sum, "
+      "gather {:.3f} s, write {:.3f} s, total {:.3f} s\n",
+      imax, cmax, smax, ssum, m.gather_seconds, m.write_seconds, m.total_seconds);
+  fmt::print("  wrote         {}{}\n", a.output, a.report.empty() ? "" : ", " + a.report);
+}
+
+int report_failure(const Comm& comm, const Failure& f) {
+  if (comm.root()) {
+    std::fflush(stdout);
+    fmt::print(stderr, "{}: {}: {}\n", kName, f.code == 4 ? "internal error" : "error", f.message);
+  }
+  return f.code;
+}
+
+int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
+  const Stopwatch total;
+  CadSweepSpec spec;
+  // ---- what can be checked before reading anything (the same on every rank) ----
+  std::optional<Failure> failed = attempt([&] {
+    if (a.output.empty()) throw CliError("--output is required");
+    if (!a.gather)
+      throw CliError(
+          "without --gather the mesh would be written in pieces (.pvtu, partitioned .msh, Nemesis .exo), "
+          "which this build cannot write yet: add --gather to write one file from rank 0");
+    const MeshFormat format = format_from_path(a.output);
+    if (format == MeshFormat::obj || format == MeshFormat::off || format == MeshFormat::svg)
+      throw CliError(
+          fmt::format("cannot write a hex mesh to '{}': use .msh, .vtu, .vtk, .inp or .exo", a.output));
+    if (comm.root()) {
+      cli::check_output_path(a.output, "output mesh");
+      if (!a.report.empty()) cli::check_output_path(a.report, "report");
+      cli::check_distinct_outputs({fs::path(a.output), fs::path(a.report)});
+    }
+    if (is_cad_file(a.input)) {
+      spec.file = a.input;
+    } else if (fs::path(a.input).extension() == ".json") {
+      spec = read_cad_sweep_spec(a.input);
+    } else {
+      throw CliError(fmt::format(
+          "'{}' is not a CAD file (.step .stp .iges .igs .brep) or a CAD sweep spec (.json)", a.input));
+    }
+    cli::bind_cad_flags(sub, a.cad, spec);
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+
+  // ---- import and classify, on every rank ----
+  std::unique_ptr<CadSweepSession> session;
+  RankFigures mine;
+  failed = attempt([&] {
+    session = std::make_unique<CadSweepSession>(spec);
+    mine.import = session->classification().import_seconds;
+    mine.classify = session->classification().classify_seconds;
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+  std::string decided = digest(session->classification(), session->groups());
+  const std::string own = decided;
+  comm.broadcast(decided, 0);
+  failed = attempt([&] {
+    if (decided != own)
+      throw Error(fmt::format("rank {} classified '{}' differently from rank 0", comm.rank(), spec.file));
+    session->check_sweepable();
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+
+  // ---- each rank sweeps its groups ----
+  const std::vector<CadSweepGroup>& groups = session->groups();
+  const std::vector<int> rank_of_group = assign_groups_to_ranks(groups, comm.size());
+  std::vector<std::size_t> my_groups;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    if (rank_of_group[g] == comm.rank()) my_groups.push_back(g);
+  Bytes bytes;
+  write_u64(bytes, my_groups.size());
+  long long failed_group = 0;
+  const Stopwatch sweep_clock;
+  failed = std::nullopt;
+  for (std::size_t g : my_groups) {
+    failed = attempt([&] {
+      const CadSweepResult r = session->sweep_group(g);
+      mine.hexes += r.mesh.n_hexes();
+      mine.in_gmsh += r.times.in_gmsh;
+      write_u64(bytes, g);
+      write_group_result(bytes, r);
+    });
+    if (failed) {
+      failed_group = static_cast<long long>(g);
+      break;
+    }
+  }
+  mine.sweep = sweep_clock.seconds();
+  mine.groups = static_cast<double>(my_groups.size());
+  if (const auto f = comm.agree(failed, failed_group)) return report_failure(comm, *f);
+  const CadClassification cls = session->classification();
+  const std::vector<CadSweepGroup> all_groups = groups;
+  session.reset();  // Gmsh is not needed any more
+
+  // ---- gathered to rank 0, concatenated in group order, written ----
+  const std::vector<double> figures = comm.allgather(mine.values());
+  const Stopwatch gather_clock;
+  std::vector<Bytes> all = comm.gather(std::move(bytes));
+  Merged m;
+  m.rank_of_group = rank_of_group;
+  for (int r = 0; r < comm.size(); ++r)
+    m.ranks.emplace_back(
+        figures.begin() + static_cast<std::ptrdiff_t>(kFigures * static_cast<std::size_t>(r)),
+        figures.begin() + static_cast<std::ptrdiff_t>(kFigures * static_cast<std::size_t>(r + 1)));
+  failed = attempt([&] {
+    if (!comm.root()) return;
+    std::vector<std::optional<CadSweepResult>> by_group(all_groups.size());
+    std::vector<std::vector<std::size_t>> groups_of_rank(all.size());
+    for (std::size_t r = 0; r < all.size(); ++r) {
+      std::size_t at = 0;
+      const std::uint64_t n = read_u64(all[r], at);
+      for (std::uint64_t k = 0; k < n; ++k) {
+        const std::uint64_t g = read_u64(all[r], at);
+        if (g >= by_group.size() || by_group[g])
+          throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, r, g));
+        by_group[g] = read_group_result(all[r], at, cls);
+        groups_of_rank[r].push_back(static_cast<std::size_t>(g));
+      }
+      Bytes().swap(all[r]);
+    }
+    std::vector<GroupSize> sizes;
+    std::vector<CadSweepResult> parts;
+    for (std::size_t g = 0; g < by_group.size(); ++g) {
+      if (!by_group[g]) throw Error(fmt::format("{}: no rank sent group {}", kName, g));
+      const HexMesh& gm = by_group[g]->mesh;
+      GroupSize s{gm.n_nodes(), gm.n_nodes(), gm.n_hexes()};
+      if (gm.nodes_per_hex != 8) {
+        s.corner_nodes = 0;
+        for (const Hex& h : gm.hexes)
+          for (Index v : h) s.corner_nodes = std::max<std::int64_t>(s.corner_nodes, v + 1);
+      }
+      sizes.push_back(s);
+      parts.push_back(std::move(*by_group[g]));
+    }
+    // Each rank's part, built as a partitioned write will build it, must be the gathered mesh's
+    // nodes and hexes under its global ids (a check of build_part, cheap next to the sweep).
+    const GlobalLayout layout = global_layout(sizes);
+    std::vector<RankPart> rank_parts;
+    for (std::size_t r = 0; r < groups_of_rank.size(); ++r) {
+      std::vector<CadSweepResult> mine_r;
+      for (std::size_t g : groups_of_rank[r]) mine_r.push_back(parts[g]);
+      rank_parts.push_back(
+          build_part(std::move(mine_r), groups_of_rank[r], layout, cls, static_cast<int>(r), comm.size()));
+    }
+    m.result = concatenate_cad_results(std::move(parts), cls);
+    m.result.times.in_gmsh = 0.0;
+    for (const std::vector<double>& r : m.ranks) m.result.times.in_gmsh += r[5];
+    const HexMesh& mesh = m.result.mesh;
+    if (layout.n_nodes != mesh.n_nodes() || layout.n_hexes != mesh.n_hexes())
+      throw Error(fmt::format("{}: the parts' layout does not match the gathered mesh", kName));
+    for (const RankPart& p : rank_parts) {
+      for (std::size_t k = 0; k < p.global_node.size(); ++k)
+        if (p.mesh.nodes[k] != mesh.nodes[static_cast<std::size_t>(p.global_node[k])])
+          throw Error(
+              fmt::format("{}: part {} node {} is not global node {}", kName, p.part, k, p.global_node[k]));
+      for (std::size_t k = 0; k < p.global_hex.size(); ++k)
+        for (std::size_t c = 0; c < 8; ++c)
+          if (p.global_node[static_cast<std::size_t>(p.mesh.hexes[k][c])] !=
+              mesh.hexes[static_cast<std::size_t>(p.global_hex[k])][c])
+            throw Error(
+                fmt::format("{}: part {} hex {} is not global hex {}", kName, p.part, k, p.global_hex[k]));
+    }
+    m.gather_seconds = gather_clock.seconds();
+    m.quality = hex_quality_report(mesh);
+    if (m.quality.n_inverted > 0)
+      throw NoValidResultError(
+          fmt::format("{} hexes are inverted; nothing was written", m.quality.n_inverted),
+          m.quality.worst.empty() ? -1 : m.quality.worst.front().id);
+    const Stopwatch write_clock;
+    cli::StagedOutputs staged;
+    staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh); });
+    m.write_seconds = write_clock.seconds();
+    m.total_seconds = total.seconds();
+    if (!a.report.empty()) {
+      const std::string text = report_json(spec, a, m, all_groups, m.write_seconds);
+      staged.write(a.report, [&](const fs::path& p) {
+        AtomicFile f(p);
+        f.stream() << text;
+        f.commit();
+      });
+    }
+    staged.commit_all();
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+  if (comm.root() && !a.quiet) print_summary(a, m, all_groups);
+  return 0;
+}
+
+/// MPI_Init / MPI_Finalize around the run, whatever happens.
+struct MpiRuntime {
+  MpiRuntime(int& argc, char**& argv) { MPI_Init(&argc, &argv); }
+  ~MpiRuntime() { MPI_Finalize(); }
+  MpiRuntime(const MpiRuntime&) = delete;
+  MpiRuntime& operator=(const MpiRuntime&) = delete;
+};
+
+int run(int argc, char** argv) {
+  const Comm comm;
+  CLI::App app{"rigidsweep-mpi: the CAD sweep of an assembly across MPI ranks (docs/MPI.md)", kName};
+  app.require_subcommand(1);
+  app.footer(
+      "\nExample: mpirun -np 4 rigidsweep-mpi sweep assembly.step -o out.msh --gather --report r.json\n"
+      "Exit codes as rigidsweep's: 0 ok, 1 invalid input, 2 no valid result, 3 I/O error, 4 internal.");
+  Args a;
+  CLI::App* sub = app.add_subcommand(
+      "sweep", "Sweep every volume of a CAD assembly: groups of touching volumes are shared over the ranks");
+  sub->add_option("FILE", a.input, "CAD file (.step .stp .iges .igs .brep) or a CAD sweep spec (.json)")
+      ->required()
+      ->type_name("FILE");
+  sub->add_option("-o,--output", a.output, "Hex mesh (.msh .vtu .vtk .inp .exo), written by rank 0")
+      ->required()
+      ->type_name("FILE");
+  sub->add_flag("--gather", a.gather,
+                "Gather the mesh to rank 0 and write one ordinary file (required for now)");
+  sub->add_option("--report", a.report, "JSON report: the sweep's, with every rank's figures under \"mpi\"")
+      ->type_name("FILE");
+  sub->add_flag("-q,--quiet", a.quiet, "Print only errors");
+  cli::add_cad_flags(*sub, a.cad);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return comm.root() ? app.exit(e) : 0;
+    if (comm.root())
+      fmt::print(stderr, "{}: error: {}\nRun '{} --help' or '{} sweep --help' for usage.\n", kName, e.what(),
+                 kName, kName);
+    return 1;
+  }
+  return run_sweep(comm, *sub, a);
+}
+
+}  // namespace
+}  // namespace rigidsweep::mpi
+
+int main(int argc, char** argv) {
+  const rigidsweep::mpi::MpiRuntime mpi(argc, argv);
+  return rigidsweep::mpi::run(argc, argv);
+}

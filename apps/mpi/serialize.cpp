@@ -1,0 +1,247 @@
+// Bytes of a group's CAD sweep result (apps/mpi/serialize.hpp).
+#include "serialize.hpp"
+
+#include <fmt/format.h>
+
+#include <cstring>
+#include <rigidsweep/error.hpp>
+#include <string>
+#include <type_traits>
+
+namespace rigidsweep::mpi {
+namespace {
+
+// Eigen's fixed-size vectors declare their copy constructor, but are three doubles in a row.
+template <class T>
+constexpr bool plain = std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3>;
+
+template <class T>
+void put(Bytes& out, const T& v) {
+  static_assert(plain<T>);
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+  out.insert(out.end(), p, p + sizeof(T));
+}
+
+template <class T>
+void put(Bytes& out, const std::vector<T>& v) {
+  static_assert(plain<T>);
+  put(out, static_cast<std::uint64_t>(v.size()));
+  const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
+  out.insert(out.end(), p, p + v.size() * sizeof(T));
+}
+
+void put(Bytes& out, const std::string& s) {
+  put(out, static_cast<std::uint64_t>(s.size()));
+  out.insert(out.end(), s.begin(), s.end());
+}
+
+void put(Bytes& out, const std::vector<std::string>& v) {
+  put(out, static_cast<std::uint64_t>(v.size()));
+  for (const std::string& s : v) put(out, s);
+}
+
+struct Reader {
+  const Bytes& in;
+  std::size_t& at;
+  void need(std::size_t n) const {
+    if (n > in.size() || at > in.size() - n)
+      throw Error(
+          fmt::format("rigidsweep-mpi: a gathered result is truncated (byte {} of {})", at, in.size()));
+  }
+  template <class T>
+  T get() {
+    static_assert(plain<T>);
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, in.data() + at, sizeof(T));
+    at += sizeof(T);
+    return v;
+  }
+  template <class T>
+  void get(T& v) {
+    v = get<T>();
+  }
+  template <class T>
+  void get(std::vector<T>& v) {
+    const auto n = get<std::uint64_t>();
+    if (n > (in.size() - at) / (sizeof(T) > 0 ? sizeof(T) : 1)) need(n * sizeof(T));
+    v.resize(static_cast<std::size_t>(n));
+    need(v.size() * sizeof(T));
+    if (!v.empty()) std::memcpy(static_cast<void*>(v.data()), in.data() + at, v.size() * sizeof(T));
+    at += v.size() * sizeof(T);
+  }
+  void get(std::string& s) {
+    const auto n = get<std::uint64_t>();
+    need(static_cast<std::size_t>(n));
+    s.assign(reinterpret_cast<const char*>(in.data() + at), static_cast<std::size_t>(n));
+    at += static_cast<std::size_t>(n);
+  }
+  void get(std::vector<std::string>& v) {
+    const auto n = get<std::uint64_t>();
+    need(static_cast<std::size_t>(n));  // every string takes at least 8 bytes
+    v.resize(static_cast<std::size_t>(n));
+    for (std::string& s : v) get(s);
+  }
+};
+
+void put_stage(Bytes& out, const StageReport& s) {
+  put(out, s.method);
+  put(out, s.iterations);
+  put(out, s.energy);
+  put(out, s.converged);
+  put(out, s.inverted_before);
+  put(out, s.inverted_elements_before);
+  put(out, s.inverted_after);
+  put(out, s.untangled);
+  put(out, s.untangle_iterations);
+  put(out, s.untangle_local_moves);
+  put(out, s.min_quality);
+  put(out, s.max_boundary_error);
+  put(out, s.seconds);
+  put(out, s.untangle_seconds);
+  put(out, s.shape_ran);
+  put(out, s.shape_slide);
+  put(out, s.shape);
+}
+
+void get_stage(Reader& r, StageReport& s) {
+  r.get(s.method);
+  r.get(s.iterations);
+  r.get(s.energy);
+  r.get(s.converged);
+  r.get(s.inverted_before);
+  r.get(s.inverted_elements_before);
+  r.get(s.inverted_after);
+  r.get(s.untangled);
+  r.get(s.untangle_iterations);
+  r.get(s.untangle_local_moves);
+  r.get(s.min_quality);
+  r.get(s.max_boundary_error);
+  r.get(s.seconds);
+  r.get(s.untangle_seconds);
+  r.get(s.shape_ran);
+  r.get(s.shape_slide);
+  r.get(s.shape);
+}
+
+}  // namespace
+
+void write_u64(Bytes& out, std::uint64_t v) {
+  put(out, v);
+}
+
+std::uint64_t read_u64(const Bytes& in, std::size_t& at) {
+  Reader r{in, at};
+  return r.get<std::uint64_t>();
+}
+
+void write_group_result(Bytes& out, const CadSweepResult& res) {
+  const HexMesh& m = res.mesh;
+  put(out, m.nodes);
+  put(out, m.hexes);
+  put(out, m.nodes_per_hex);
+  put(out, m.hexes2);
+  put(out, m.layer);
+  put(out, m.block);
+  put(out, static_cast<std::uint64_t>(m.surfaces.size()));
+  for (const FaceGroup& g : m.surfaces) {
+    put(out, g.name);
+    put(out, g.quads);
+    put(out, g.hex);
+    put(out, g.local_face);
+  }
+  put(out, static_cast<std::uint64_t>(m.node_sets.size()));
+  for (const NodeGroup& g : m.node_sets) {
+    put(out, g.name);
+    put(out, g.nodes);
+  }
+  put(out, static_cast<std::uint64_t>(m.cell_fields.size()));
+  for (const CellField& f : m.cell_fields) {
+    put(out, f.name);
+    put(out, f.values);
+  }
+  put(out, res.surface_face);
+  put(out, static_cast<std::uint64_t>(res.volumes.size()));
+  for (const CadVolumeReport& v : res.volumes) {
+    put(out, v.classification.volume);
+    put(out, v.source_quads);
+    put(out, v.layers);
+    put(out, v.hexes);
+    put(out, v.source_mesh);
+    put_stage(out, v.projection);
+    put(out, v.min_scaled_jacobian);
+    put(out, v.worst_hex);
+    put(out, v.per_layer_min_sj);
+    put(out, v.per_layer_mean_sj);
+    put(out, v.source_face_min_planar_sj);
+    put(out, v.end_face_min_planar_sj);
+    put(out, v.interior_layers_ok);
+    put(out, v.worst_interior_layer);
+    put(out, v.notes);
+  }
+  put(out, res.times);
+  put(out, res.notes);
+  put(out, res.high_order);
+}
+
+CadSweepResult read_group_result(const Bytes& in, std::size_t& at, const CadClassification& cls) {
+  Reader r{in, at};
+  CadSweepResult res;
+  HexMesh& m = res.mesh;
+  r.get(m.nodes);
+  r.get(m.hexes);
+  r.get(m.nodes_per_hex);
+  r.get(m.hexes2);
+  r.get(m.layer);
+  r.get(m.block);
+  m.surfaces.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
+  for (FaceGroup& g : m.surfaces) {
+    r.get(g.name);
+    r.get(g.quads);
+    r.get(g.hex);
+    r.get(g.local_face);
+  }
+  m.node_sets.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
+  for (NodeGroup& g : m.node_sets) {
+    r.get(g.name);
+    r.get(g.nodes);
+  }
+  m.cell_fields.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
+  for (CellField& f : m.cell_fields) {
+    r.get(f.name);
+    r.get(f.values);
+  }
+  r.get(res.surface_face);
+  res.volumes.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
+  for (CadVolumeReport& v : res.volumes) {
+    const int tag = r.get<int>();
+    bool found = false;
+    for (const CadVolumeClass& c : cls.volumes)
+      if (c.volume == tag) {
+        v.classification = c;
+        found = true;
+      }
+    if (!found)
+      throw Error(fmt::format("rigidsweep-mpi: a gathered result names volume {}, which rank 0 lacks", tag));
+    r.get(v.source_quads);
+    r.get(v.layers);
+    r.get(v.hexes);
+    r.get(v.source_mesh);
+    get_stage(r, v.projection);
+    r.get(v.min_scaled_jacobian);
+    r.get(v.worst_hex);
+    r.get(v.per_layer_min_sj);
+    r.get(v.per_layer_mean_sj);
+    r.get(v.source_face_min_planar_sj);
+    r.get(v.end_face_min_planar_sj);
+    r.get(v.interior_layers_ok);
+    r.get(v.worst_interior_layer);
+    r.get(v.notes);
+  }
+  r.get(res.times);
+  r.get(res.notes);
+  r.get(res.high_order);
+  return res;
+}
+
+}  // namespace rigidsweep::mpi
