@@ -2,6 +2,7 @@
 """Build the CAD example models for rigidsweep's CAD sweep with the Gmsh OCC API and write them as STEP.
 
     /usr/bin/python3 examples/cad/make_cad_examples.py OUTDIR [--pins N]
+    /usr/bin/python3 examples/cad/make_cad_examples.py OUTDIR --grid NX NY   # pin_grid_NXxNY.step only
 
 Needs Debian's python3-gmsh (4.8, OpenCASCADE kernel), not a pip/pyenv Python. Writes to OUTDIR
 the 9 fixed examples (cylinder, loft_circle_square, revolve, bent_pipe, domed_cylinder,
@@ -186,6 +187,60 @@ def box_boss():
     return {out[0][1]: "box_boss"}
 
 
+def pin_array(pitch=1.6):
+    """Six groups of touching volumes that touch no other group (docs/MPI.md): a 2 x 2 array of
+    rod-in-tube pairs (rod r 0.3, tube r 0.3..0.6, z 0..1.5) and 2 columns of two stacked
+    cylinders (r 0.5, z 0..0.75 and 0.75..1.5), in a row beside them: 12 volumes."""
+    names = {}
+    for i in range(2):
+        for j in range(2):
+            x, y = i * pitch, j * pitch
+            rod = occ.addCylinder(x, y, 0, 0, 0, 1.5, 0.3)
+            tube = occ.addCylinder(x, y, 0, 0, 0, 1.5, 0.6)
+            out, m = occ.fragment([(3, rod)], [(3, tube)])
+            occ.synchronize()
+            for d, t in out:
+                names[t] = f"rod_{i}_{j}" if occ.getMass(3, t) < math.pi * 0.3 ** 2 * 1.5 * 1.01 else f"tube_{i}_{j}"
+    for k in range(2):
+        x, y = 2 * pitch, k * pitch
+        lower = occ.addCylinder(x, y, 0, 0, 0, 0.75, 0.5)
+        upper = occ.addCylinder(x, y, 0.75, 0, 0, 0.75, 0.5)
+        out, m = occ.fragment([(3, lower)], [(3, upper)])
+        occ.synchronize()
+        for d, t in out:
+            names[t] = f"column_{k}_{'lower' if occ.getCenterOfMass(3, t)[2] < 0.75 else 'upper'}"
+    return names
+
+
+def pin_array_bad(pitch=1.6):
+    """Two rod-in-tube pairs and, apart from them, the box with a boss (not sweepable): 5 volumes in
+    3 groups, for the failure across MPI ranks (docs/MPI.md)."""
+    names = {}
+    for i in range(2):
+        rod = occ.addCylinder(i * pitch, 0, 0, 0, 0, 1.5, 0.3)
+        tube = occ.addCylinder(i * pitch, 0, 0, 0, 0, 1.5, 0.6)
+        out, m = occ.fragment([(3, rod)], [(3, tube)])
+        occ.synchronize()
+        for d, t in out:
+            names[t] = f"rod_{i}" if occ.getMass(3, t) < math.pi * 0.3 ** 2 * 1.5 * 1.01 else f"tube_{i}"
+    box = occ.addBox(2 * pitch - 1, 0, 0, 2, 1, 1)
+    boss = occ.addCylinder(2 * pitch, 0, 0.5, 0, -0.3, 0, 0.2)
+    out, _ = occ.fuse([(3, box)], [(3, boss)])
+    occ.synchronize()
+    names[out[0][1]] = "box_boss"
+    return names
+
+
+def pin_grid(nx, ny, pitch=1.0, r=0.3, height=1.0):
+    """nx x ny separate pins (cylinders r, full height, pitch apart): nx * ny volumes, each its own
+    group (the MPI benchmark, bench/mpi_assembly.sh; not committed)."""
+    names = {}
+    for i in range(nx):
+        for j in range(ny):
+            names[occ.addCylinder(i * pitch, j * pitch, 0, 0, 0, height, r)] = f"pin_{i}_{j}"
+    return names
+
+
 def pins_block(n, pitch=1.2, r=0.3, height=2.0):
     """A block with n pins (radius r, full height) on a square-ish grid; fragmented: n + 1 volumes."""
     nx = math.ceil(math.sqrt(n))
@@ -302,7 +357,8 @@ EXAMPLES = [
     ("cylinder", cylinder), ("loft_circle_square", loft_circle_square), ("revolve", revolve),
     ("bent_pipe", bent_pipe), ("domed_cylinder", domed_cylinder), ("plate_hole_loft", plate_hole_loft),
     ("rod_in_tube", rod_in_tube), ("stacked", stacked), ("box_boss", box_boss), ("twisted_loft", twisted_loft),
-    ("l_shape", l_shape), ("pipe_line_arc_line", pipe_line_arc_line),
+    ("l_shape", l_shape), ("pipe_line_arc_line", pipe_line_arc_line), ("pin_array", pin_array),
+    ("pin_array_bad", pin_array_bad),
 ]
 
 
@@ -311,11 +367,15 @@ def main(argv):
         sys.exit(__doc__)
     outdir = argv[0]
     pins = [int(a) for a in argv[argv.index("--pins") + 1:argv.index("--pins") + 2]] if "--pins" in argv else []
+    grid = [int(a) for a in argv[argv.index("--grid") + 1:argv.index("--grid") + 3]] if "--grid" in argv else []
+    only = "--grid" in argv  # the benchmark's model alone
     os.makedirs(outdir, exist_ok=True)
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
-    for name, builder in EXAMPLES:
+    for name, builder in ([] if only else EXAMPLES):
         build(outdir, name, builder)
+    if grid:
+        build(outdir, f"pin_grid_{grid[0]}x{grid[1]}", pin_grid, grid[0], grid[1])
     for n in pins:
         build(outdir, f"pins_block_{n}", pins_block, n)
     gmsh.finalize()

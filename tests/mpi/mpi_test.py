@@ -1,0 +1,215 @@
+#!/usr/bin/python3
+"""End-to-end checks of rigidsweep-mpi (docs/MPI.md; run by ctest, see CMakeLists.txt here: each
+case is the ctest entry mpi.mpi_test.<case>, label mpi).
+
+    mpi_test.py --mpi PATH/TO/rigidsweep-mpi --cli PATH/TO/rigidsweep --examples DIR CASE
+    mpi_test.py --list
+
+same_<example>: mpirun -np 1, 2 and 4 (oversubscribed) on examples/cad/<example>.step with
+--gather: the files are byte for byte the same whatever the number of ranks; the mesh is serial
+`rigidsweep sweep`'s after mapping (the same node coordinates to 1e-12 as a set, the same hexes as
+sets of corner coordinates, the same physical groups with the same elements); Gmsh's reader,
+meshio and `rigidsweep quality` read it; the report names a rank for every volume and merges every
+rank's figures. fail_<case>: a volume that cannot be swept, or a group that fails while it is
+swept on a rank other than 0: the exit code and the message are serial's, printed once (by rank 0),
+and nothing is written. An exit code of 77 is a skip (no mpirun).
+"""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+SKIP = 77
+CASES = {}
+NPS = (1, 2, 4)
+
+
+def case(fn):
+    CASES[fn.__name__] = fn
+    return fn
+
+
+class Failed(Exception):
+    pass
+
+
+def check(cond, what):
+    if not cond:
+        raise Failed(what)
+
+
+def mpirun(args, np, ctx):
+    cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(np), ctx.mpi] + args
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=ctx.tmp)
+
+
+def mesh_key(path):
+    """Nodes (sorted), hexes as sets of corner coordinates, and per physical group its elements as
+    sets of corner coordinates: what a renumbering cannot change."""
+    import meshio
+    import numpy as np
+    m = meshio.read(path)
+    pts = np.asarray(m.points, dtype=float)
+    order = np.lexsort(pts.T[::-1])
+    r = lambda p: tuple(round(float(x), 9) for x in p)
+    hexes = []
+    for block in m.cells:
+        if block.type == "hexahedron":
+            hexes += [frozenset(r(pts[v]) for v in cell) for cell in block.data]
+    groups = {}
+    for name, per_block in m.cell_sets.items():
+        if name.startswith("gmsh:"):
+            continue  # meshio's own bookkeeping, not a group
+        items = []
+        for b, ids in enumerate(per_block):
+            if ids is None or len(ids) == 0:
+                continue
+            data = m.cells[b].data
+            items += [frozenset(r(pts[v]) for v in data[i]) for i in ids]
+        groups[name] = sorted(map(sorted, items))
+    return pts[order], sorted(map(sorted, hexes)), groups
+
+
+def gmsh_counts(path):
+    out = subprocess.run([sys.executable, "-c", (
+        "import gmsh, sys\n"
+        "gmsh.initialize(); gmsh.option.setNumber('General.Terminal', 0)\n"
+        f"gmsh.open({path!r})\n"
+        "t, n = gmsh.model.mesh.getElementsByType(5)\n"
+        "names = sorted(gmsh.model.getPhysicalName(d, g) for d, g in gmsh.model.getPhysicalGroups())\n"
+        "print(len(t)); print(len(gmsh.model.mesh.getNodes()[0])); print('|'.join(names))\n"
+        "gmsh.finalize()\n")], capture_output=True, text=True, timeout=120)
+    check(out.returncode == 0, f"gmsh could not read {path}: {out.stderr[-500:]}")
+    hexes, nodes, names = out.stdout.strip().split("\n")[-3:]
+    return int(hexes), int(nodes), names.split("|")
+
+
+def same_case(example):
+    def run(ctx):
+        import numpy as np
+        step = os.path.join(ctx.examples, "cad", example + ".step")
+        serial = os.path.join(ctx.tmp, "serial.msh")
+        s = subprocess.run([ctx.cli, "sweep", step, "-o", serial, "-q"], capture_output=True, text=True, timeout=120)
+        check(s.returncode == 0, f"serial sweep failed: {s.stderr}")
+        blobs = {}
+        for np_ in NPS:
+            out, rep = f"np{np_}.msh", f"np{np_}.json"
+            p = mpirun(["sweep", step, "-o", out, "--gather", "--report", rep, "-q"], np_, ctx)
+            check(p.returncode == 0, f"-np {np_}: exit {p.returncode}: {p.stderr[-800:]}")
+            blobs[np_] = open(os.path.join(ctx.tmp, out), "rb").read()
+            j = json.load(open(os.path.join(ctx.tmp, rep)))["mpi"]
+            check(j["ranks"] == np_, f"-np {np_}: report says {j['ranks']} ranks")
+            check(len(j["per_rank"]) == np_, "one entry per rank")
+            check(all(0 <= v["rank"] < np_ for v in j["volumes"]), f"-np {np_}: a volume without its rank")
+            check(sum(r["hexes"] for r in j["per_rank"]) == sum(v["hexes"] for v in j["volumes"]),
+                  "the ranks' hexes add up to the volumes'")
+            check(j["stages"]["sweep"]["max"] <= j["stages"]["sweep"]["sum"] + 1e-12, "max <= sum")
+            used = {g["rank"] for g in j["groups"]}
+            check(len(used) == min(np_, len(j["groups"])), f"-np {np_}: groups on ranks {sorted(used)}")
+        for np_ in NPS[1:]:
+            check(blobs[np_] == blobs[1], f"-np {np_} wrote different bytes from -np 1")
+        a = mesh_key(serial)
+        b = mesh_key(os.path.join(ctx.tmp, "np4.msh"))
+        check(a[0].shape == b[0].shape and float(np.max(np.abs(a[0] - b[0]))) <= 1e-12,
+              "node coordinates differ from the serial sweep's")
+        check(a[1] == b[1], "hexes (as corner coordinates) differ from the serial sweep's")
+        check(a[2].keys() == b[2].keys(), f"groups differ: {set(a[2]) ^ set(b[2])}")
+        for name in a[2]:
+            check(a[2][name] == b[2][name], f"group {name} has other elements than in the serial sweep")
+        hexes, nodes, names = gmsh_counts(os.path.join(ctx.tmp, "np4.msh"))
+        check(hexes == len(b[1]) and nodes == len(b[0]), f"gmsh reads {hexes} hexes, {nodes} nodes")
+        check(sorted(names) == sorted(b[2].keys()), "gmsh's physical names are meshio's cell sets")
+        q = subprocess.run([ctx.cli, "quality", os.path.join(ctx.tmp, "np2.msh"), "--fail-on-inverted"],
+                           capture_output=True, text=True, timeout=120)
+        check(q.returncode == 0 and f"{hexes} hexes" in q.stdout, f"rigidsweep quality: {q.returncode} {q.stdout[:200]}")
+    return run
+
+
+for _ex in ("pin_array", "stacked", "rod_in_tube"):
+    CASES[f"same_{_ex}"] = same_case(_ex)
+
+
+def fail_case(make_input, want_code):
+    def run(ctx):
+        src = make_input(ctx)
+        s = subprocess.run([ctx.cli, "sweep", src, "-o", os.path.join(ctx.tmp, "serial.msh")], capture_output=True,
+                           text=True, timeout=120)
+        check(s.returncode == want_code, f"serial exit {s.returncode}, expected {want_code}: {s.stderr}")
+        serial_msg = s.stderr.strip().split("rigidsweep: error: ", 1)[-1]
+        for np_ in NPS:
+            outdir = os.path.join(ctx.tmp, f"out{np_}")
+            os.makedirs(outdir)
+            p = mpirun(["sweep", src, "-o", os.path.join(outdir, "m.msh"), "--gather", "--report",
+                        os.path.join(outdir, "r.json")], np_, ctx)
+            check(p.returncode == want_code, f"-np {np_}: exit {p.returncode}, expected {want_code}: {p.stderr[-800:]}")
+            ours = [l for l in p.stderr.splitlines() if l.startswith("rigidsweep-mpi: ")]
+            check(len(ours) == 1, f"-np {np_}: the error is printed {len(ours)} times: {ours}")
+            check(ours[0] == "rigidsweep-mpi: error: " + serial_msg, f"-np {np_}: {ours[0]!r} vs serial {serial_msg!r}")
+            check(os.listdir(outdir) == [], f"-np {np_}: left {os.listdir(outdir)}")
+    return run
+
+
+def not_sweepable(ctx):
+    return os.path.join(ctx.examples, "cad", "pin_array_bad.step")
+
+
+def target_of_both(ctx):
+    """column_1's two volumes both swept towards their shared face: refused when that group is
+    swept (on rank 1 of 2, rank 3 of 4: the report of a good run says where it goes)."""
+    step = os.path.join(ctx.tmp, "pin_array.step")
+    shutil.copy(os.path.join(ctx.examples, "cad", "pin_array.step"), step)
+    d = subprocess.run([ctx.cli, "sweep", step, "--dry-run", "--report", os.path.join(ctx.tmp, "c.json")],
+                       capture_output=True, text=True, timeout=120)
+    check(d.returncode == 0, d.stderr)
+    vols = {v["name"]: v for v in json.load(open(os.path.join(ctx.tmp, "c.json")))["volumes"]}
+    lo, up = vols["column_1_lower"], vols["column_1_upper"]
+    shared = ({lo["source"], lo["target"]} & {up["source"], up["target"]}).pop()
+    other = lambda v: v["target"] if v["source"] == shared else v["source"]
+    spec = {"geometry": {"file": "pin_array.step"},
+            "volumes": {"column_1_lower": {"source": other(lo), "target": shared},
+                        "column_1_upper": {"source": other(up), "target": shared}}}
+    path = os.path.join(ctx.tmp, "both.json")
+    json.dump(spec, open(path, "w"))
+    return path
+
+
+CASES["fail_not_sweepable"] = fail_case(not_sweepable, 1)
+CASES["fail_target_of_both"] = fail_case(target_of_both, 1)
+
+
+class Ctx:
+    pass
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--mpi")
+    ap.add_argument("--cli")
+    ap.add_argument("--examples")
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("case", nargs="?")
+    a = ap.parse_args()
+    if a.list:
+        print("\n".join(CASES))
+        return 0
+    if shutil.which("mpirun") is None:
+        print("no mpirun: skipped")
+        return SKIP
+    ctx = Ctx()
+    ctx.mpi, ctx.cli, ctx.examples = a.mpi, a.cli, a.examples
+    with tempfile.TemporaryDirectory() as tmp:
+        ctx.tmp = tmp
+        try:
+            CASES[a.case](ctx)
+        except Failed as e:
+            print(f"FAILED {a.case}: {e}")
+            return 1
+    print(f"ok {a.case}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
