@@ -132,6 +132,32 @@ for _ex in ("pin_array", "stacked", "rod_in_tube"):
     CASES[f"same_{_ex}"] = same_case(_ex)
 
 
+@case
+def same_hex20_np2(ctx):
+    """Second-order hexes travel too (their mid nodes after every corner node): -np 2 writes
+    serial's bytes."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    s = subprocess.run([ctx.cli, "sweep", step, "-o", os.path.join(ctx.tmp, "s.msh"), "--order", "2", "-q"],
+                       capture_output=True, text=True, timeout=120)
+    check(s.returncode == 0, s.stderr)
+    p = mpirun(["sweep", step, "-o", "m.msh", "--gather", "--order", "2", "-q"], 2, ctx)
+    check(p.returncode == 0, p.stderr[-800:])
+    a, b = (open(os.path.join(ctx.tmp, f), "rb").read() for f in ("s.msh", "m.msh"))
+    check(a == b, "-np 2 hex20 file differs from serial's")
+
+
+@case
+def refused_without_gather(ctx):
+    """No partitioned writers on this branch yet: refused before any work, nothing written."""
+    outdir = os.path.join(ctx.tmp, "out")
+    os.makedirs(outdir)
+    p = mpirun(["sweep", os.path.join(ctx.examples, "cad", "stacked.step"), "-o", os.path.join(outdir, "m.msh")], 2,
+               ctx)
+    check(p.returncode == 1, f"exit {p.returncode}")
+    check("add --gather" in p.stderr, p.stderr[-500:])
+    check(os.listdir(outdir) == [], f"left {os.listdir(outdir)}")
+
+
 def fail_case(make_input, want_code):
     def run(ctx):
         src = make_input(ctx)
