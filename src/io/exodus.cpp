@@ -1,5 +1,6 @@
 // Exodus II (.exo) through Debian's libexodusii (optional at build time; docs/FORMATS.md).
 #include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/partitioned.hpp>
 
 #include "formats.hpp"
 
@@ -7,6 +8,8 @@
 #include <exodusII.h>
 
 #include <algorithm>
+#include <limits>
+#include <map>
 #include <set>
 #endif
 
@@ -18,7 +21,7 @@ bool exodus_built() noexcept {
   return false;
 }
 
-void write_exo_hex(const path& p, const HexMesh&, const MeshWriteOptions&) {
+void write_exo_hex(const path& p, const HexMesh&, const MeshWriteOptions&, const MeshPart*) {
   throw InvalidInputError(
       fmt::format("cannot write '{}': this build of rigidsweep has no Exodus II support (install "
                   "libexodusii-dev and rebuild, "
@@ -70,11 +73,70 @@ std::vector<char*> name_ptrs(std::vector<std::string>& names) {
   return p;
 }
 
+/// The Nemesis metadata of one part (libexodusii's ne API): global counts, this processor's
+/// internal / border nodes and elements, and one node communication map per neighbouring part
+/// (map id = that part; no element communication maps: parts meet at nodes). Every id is a local
+/// 1-based one; `number` gives a hex's local Exodus element number.
+void put_nemesis(const ExoFile& exo, const HexMesh& m, const MeshPart& part, const std::vector<int>& number,
+                 int64_t n_node_sets, int64_t n_side_sets) {
+  const int id = exo.id();
+  exo.check(ex_put_init_global(id, part.n_global_nodes, part.n_global_hexes, part_block_count(m, part),
+                               n_node_sets, n_side_sets),
+            "Nemesis global counts");
+  std::vector<char> border(m.nodes.size(), 0);
+  std::map<int, std::vector<int> > cmaps;  // other part -> its shared nodes (1-based, sorted)
+  for (const auto& [v, other] : part.shared_nodes) {
+    if (v < 0 || v >= m.n_nodes() || other < 0 || other >= part.n_parts || other == part.part)
+      throw InvalidInputError(
+          fmt::format("part {}: shared node ({}, part {}) is out of range", part.part, v, other));
+    border[static_cast<std::size_t>(v)] = 1;
+    cmaps[other].push_back(static_cast<int>(v) + 1);
+  }
+  std::vector<int> node_int, node_bor, elem_int, elem_bor;
+  for (std::size_t i = 0; i < m.nodes.size(); ++i)
+    (border[i] ? node_bor : node_int).push_back(static_cast<int>(i) + 1);
+  for (std::size_t e = 0; e < m.hexes.size(); ++e) {
+    const bool b = std::any_of(m.hexes[e].begin(), m.hexes[e].end(),
+                               [&](Index v) { return border[static_cast<std::size_t>(v)] != 0; });
+    (b ? elem_bor : elem_int).push_back(number[e]);
+  }
+  std::sort(elem_int.begin(), elem_int.end());
+  std::sort(elem_bor.begin(), elem_bor.end());
+  exo.check(
+      ex_put_loadbal_param(id, static_cast<int64_t>(node_int.size()), static_cast<int64_t>(node_bor.size()),
+                           0, static_cast<int64_t>(elem_int.size()), static_cast<int64_t>(elem_bor.size()),
+                           static_cast<int64_t>(cmaps.size()), 0, part.part),
+      "Nemesis load balance parameters");
+  std::vector<int> map_ids, map_counts;
+  for (auto& [other, nodes] : cmaps) {
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    map_ids.push_back(other);
+    map_counts.push_back(static_cast<int>(nodes.size()));
+  }
+  exo.check(ex_put_cmap_params(id, map_ids.data(), map_counts.data(), nullptr, nullptr, part.part),
+            "Nemesis communication map parameters");
+  exo.check(ex_put_processor_node_maps(id, node_int.data(), node_bor.data(), nullptr, part.part),
+            "Nemesis node maps");
+  exo.check(ex_put_processor_elem_maps(id, elem_int.data(), elem_bor.data(), part.part),
+            "Nemesis element maps");
+  for (const auto& [other, nodes] : cmaps) {
+    std::vector<int> procs(nodes.size(), other);
+    std::vector<int> ids(nodes);
+    exo.check(ex_put_node_cmap(id, other, ids.data(), procs.data(), part.part),
+              "Nemesis node communication map");
+  }
+}
+
 }  // namespace
 
-void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
+void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, const MeshPart* part) {
   check_options(o);
   check_hex_mesh(m);
+  if (part && (part->global_node.size() != m.nodes.size() || part->global_hex.size() != m.hexes.size()))
+    throw InvalidInputError(
+        fmt::format("part {}: {} global node ids for {} nodes, {} global hex ids for {} hexes", part->part,
+                    part->global_node.size(), m.nodes.size(), part->global_hex.size(), m.hexes.size()));
   if (m.nodes_per_hex != 8)
     throw InvalidInputError(fmt::format(
         "cannot write '{}': Exodus output of second-order hexes (HEX{}) is not written yet (no reader here "
@@ -138,14 +200,25 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
     }
   }
 
+  // A part keeps the global block ids (block + 1), so that every part's blocks agree.
+  auto block_id = [&](std::size_t b) {
+    return static_cast<ex_entity_id>(part ? blocks[b].id + 1 : static_cast<Index>(b) + 1);
+  };
   AtomicFile file(p, true);
   ExoFile exo(file.temporary_path(), p);
   const int id = exo.id();
   ex_set_max_name_length(id, 80);
+  if (part) {
+    std::string ftype = "p";  // parallel: one processor's file
+    exo.check(ex_put_init_info(id, part->n_parts, 1, ftype.data()), "Nemesis init info");
+  }
   exo.check(
       ex_put_init(id, "rigidsweep hex mesh", 3, m.n_nodes(), m.n_hexes(), static_cast<int64_t>(blocks.size()),
                   static_cast<int64_t>(nsets.size()), static_cast<int64_t>(ssets.size())),
       "init");
+  if (part)
+    put_nemesis(exo, m, *part, number, static_cast<int64_t>(nsets.size()),
+                static_cast<int64_t>(ssets.size()));
   std::vector<double> x(m.nodes.size()), y(m.nodes.size()), z(m.nodes.size());
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
     x[i] = m.nodes[i].x();
@@ -157,7 +230,7 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   auto cn = name_ptrs(coord_names);
   exo.check(ex_put_coord_names(id, cn.data()), "coordinate names");
   for (std::size_t b = 0; b < blocks.size(); ++b) {
-    const auto bid = static_cast<ex_entity_id>(b + 1);
+    const ex_entity_id bid = block_id(b);
     const HexBlock& blk = blocks[b];
     exo.check(ex_put_elem_block(id, bid, "HEX8", static_cast<int64_t>(blk.hexes.size()), 8, 0),
               "element block");
@@ -173,7 +246,22 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   bool identity = true;
   for (std::size_t i = 0; i < hex_of_number.size() && identity; ++i)
     identity = hex_of_number[i] == static_cast<int>(i) + 1;
-  if (!identity) exo.check(ex_put_id_map(id, EX_ELEM_MAP, hex_of_number.data()), "element id map");
+  if (part) {
+    // Nemesis: the number maps hold the global ids + 1.
+    // (32-bit ids: the file is written with the library's int API.)
+    if (part->n_global_nodes >= std::numeric_limits<int>::max() ||
+        part->n_global_hexes >= std::numeric_limits<int>::max())
+      throw InvalidInputError(fmt::format(
+          "cannot write '{}': global ids above 2^31 - 1 do not fit this Exodus writer", p.string()));
+    std::vector<int> nmap, emap;
+    for (std::int64_t g : part->global_node) nmap.push_back(static_cast<int>(g) + 1);
+    for (int h : hex_of_number)
+      emap.push_back(static_cast<int>(part->global_hex[static_cast<std::size_t>(h - 1)]) + 1);
+    exo.check(ex_put_id_map(id, EX_NODE_MAP, nmap.data()), "node id map");
+    exo.check(ex_put_id_map(id, EX_ELEM_MAP, emap.data()), "element id map");
+  } else if (!identity) {
+    exo.check(ex_put_id_map(id, EX_ELEM_MAP, hex_of_number.data()), "element id map");
+  }
   std::vector<std::string> names;
   for (std::size_t k = 0; k < nsets.size(); ++k) {
     const auto sid = static_cast<ex_entity_id>(k + 1);
@@ -214,7 +302,7 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
           const auto i = static_cast<std::size_t>(e);
           v.push_back(arrays[k].real ? (*arrays[k].real)[i] : static_cast<double>((*arrays[k].integer)[i]));
         }
-        exo.check(ex_put_var(id, 1, EX_ELEM_BLOCK, static_cast<int>(k) + 1, static_cast<ex_entity_id>(b + 1),
+        exo.check(ex_put_var(id, 1, EX_ELEM_BLOCK, static_cast<int>(k) + 1, block_id(b),
                              static_cast<int64_t>(v.size()), v.data()),
                   "variable values");
       }

@@ -16,6 +16,10 @@
 #include <string_view>
 #include <vector>
 
+namespace rigidsweep {
+struct MeshPart;  // io/partitioned.hpp
+}  // namespace rigidsweep
+
 namespace rigidsweep::io_detail {
 
 using std::filesystem::path;
@@ -35,7 +39,10 @@ HexMesh read_msh_hex(const path& p);
 PolyMesh2 read_msh_poly(Cursor c);
 HexMesh read_msh_hex(Cursor c);
 void write_msh_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
-void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
+/// With `part`, a piece of a partitioned mesh (docs/FORMATS.md "Partitioned output"): global tags,
+/// $PartitionedEntities.
+void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o,
+                   const MeshPart* part = nullptr);
 
 PolyMesh2 read_vtk_poly(const path& p);
 HexMesh read_vtk_hex(const path& p);
@@ -48,10 +55,22 @@ HexMesh read_vtu_hex(Cursor c);
 void write_vtk_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
 void write_vtk_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
 void write_vtu_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o);
-void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
+/// With `part`, a piece of a .pvtu: point data GlobalNodeId, cell data GlobalElementId (Int64).
+void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o,
+                   const MeshPart* part = nullptr);
+/// A .vtu read as a hex mesh, with its point arrays and the names of every cell array (what a
+/// .pvtu's pieces are checked against).
+struct VtuPiece {
+  HexMesh mesh;
+  std::vector<std::pair<std::string, std::vector<double>>> point_arrays;
+  std::vector<std::string> cell_array_names;
+};
+VtuPiece read_vtu_hex_piece(const path& p);
 
 void write_inp_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
-void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o);
+/// With `part`, one file of an Exodus Nemesis set: global id maps and the Nemesis metadata.
+void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o,
+                   const MeshPart* part = nullptr);
 bool exodus_built() noexcept;
 
 // ---- output ------------------------------------------------------------------------------------
@@ -152,5 +171,11 @@ struct HexBlock {
 std::vector<HexBlock> hex_blocks(const HexMesh& m);
 /// True when the mesh is one unnamed block: the writers then write the one volume of old.
 bool single_unnamed_block(const HexMesh& m);
+
+/// Partitioned output: the number of blocks of the whole mesh (MeshPart::n_global_blocks, else
+/// from block_names and the local block ids; at least 1), and the name of block `id` by the rule
+/// of hex_blocks for a mesh of that many blocks.
+int part_block_count(const HexMesh& m, const MeshPart& part);
+std::string part_block_name(const HexMesh& m, int n_blocks, int id);
 
 }  // namespace rigidsweep::io_detail

@@ -1,6 +1,7 @@
 // The dispatcher: the file's extension picks the format (docs/FORMATS.md).
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
+#include <rigidsweep/io/partitioned.hpp>
 #include <rigidsweep/io/svg.hpp>
 
 #include "cursor.hpp"
@@ -28,6 +29,8 @@ const char* format_name(MeshFormat f) {
       return "Exodus II";
     case MeshFormat::svg:
       return "SVG";
+    case MeshFormat::pvtu:
+      return "partitioned VTK XML (.pvtu)";
   }
   return "?";
 }
@@ -44,9 +47,10 @@ MeshFormat format_from_path(const std::filesystem::path& path) {
   if (ext == ".inp") return MeshFormat::inp;
   if (ext == ".exo" || ext == ".e" || ext == ".ex2") return MeshFormat::exo;
   if (ext == ".svg") return MeshFormat::svg;
-  throw InvalidInputError(
-      fmt::format("'{}': unknown mesh file extension '{}' (known: .obj .off .msh .vtk .vtu .inp .exo .svg)",
-                  path.string(), path.extension().string()));
+  if (ext == ".pvtu") return MeshFormat::pvtu;
+  throw InvalidInputError(fmt::format(
+      "'{}': unknown mesh file extension '{}' (known: .obj .off .msh .vtk .vtu .pvtu .inp .exo .svg)",
+      path.string(), path.extension().string()));
 }
 
 PolyMesh2 read_poly_mesh(const std::filesystem::path& path) {
@@ -146,9 +150,12 @@ HexMesh read_hex_mesh(const std::filesystem::path& path) {
       return io_detail::read_vtk_hex(path);
     case MeshFormat::vtu:
       return io_detail::read_vtu_hex(path);
+    case MeshFormat::pvtu:
+      return read_pvtu_hex(path);
     default:
-      throw InvalidInputError(fmt::format("'{}': {} files cannot be read as a hex mesh (read .msh .vtk .vtu)",
-                                          path.string(), format_name(f)));
+      throw InvalidInputError(
+          fmt::format("'{}': {} files cannot be read as a hex mesh (read .msh .vtk .vtu .pvtu)",
+                      path.string(), format_name(f)));
   }
 }
 
@@ -166,9 +173,13 @@ void write_hex_mesh(const std::filesystem::path& path, const HexMesh& mesh, cons
       return io_detail::write_inp_hex(path, mesh, options);
     case MeshFormat::exo:
       return io_detail::write_exo_hex(path, mesh, options);
+    case MeshFormat::pvtu: {
+      // One piece: the mesh itself, with its global ids, beside the master.
+      return write_partitioned(path, split_mesh(mesh, std::vector<int>(mesh.hexes.size(), 0), 1), options);
+    }
     default:
       throw InvalidInputError(
-          fmt::format("'{}': a hex mesh cannot be written as {} (write .msh .vtu .vtk .inp .exo)",
+          fmt::format("'{}': a hex mesh cannot be written as {} (write .msh .vtu .pvtu .vtk .inp .exo)",
                       path.string(), format_name(f)));
   }
 }

@@ -13,6 +13,7 @@
 #include <map>
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/partitioned.hpp>
 #include <set>
 #include <tuple>
 #include <unordered_map>
@@ -1171,19 +1172,67 @@ public:
   /// One scalar per element; element i has tag i + 1.
   template <class ValueFn>
   void element_data(const std::string& name, std::size_t n, ValueFn value) {
+    element_data(name, n, value, [](std::size_t i) { return static_cast<std::int64_t>(i) + 1; });
+  }
+  /// One scalar per element; element i has tag tag(i).
+  template <class ValueFn, class TagFn>
+  void element_data(const std::string& name, std::size_t n, ValueFn value, TagFn tag) {
     out_.print("$ElementData\n1\n\"{}\"\n1\n0\n3\n0\n1\n{}\n", msh_name(name), n);
     for (std::size_t i = 0; i < n; ++i) {
       if (bin_) {
-        out_.binary(int32_tag(static_cast<std::int64_t>(i) + 1));
+        out_.binary(int32_tag(tag(i)));
         out_.binary(value(i));
       } else {
-        out_.print("{} ", i + 1);
+        out_.print("{} ", tag(i));
         out_.real(value(i));
         out_.text("\n");
       }
     }
     end_binary();
     out_.text("$EndElementData\n");
+  }
+
+  /// 4.1 $PartitionedEntities (Gmsh manual, "MSH file format"): no ghosts, no points or curves;
+  /// each entity (tag, parent tag) belongs to the one partition `partition` (1-based), without
+  /// physical tags or bounding entities (the physical tags follow in a second $Entities).
+  void partitioned_entities(int n_parts, int partition, const std::vector<std::pair<int, int>>& surfaces,
+                            const std::vector<std::pair<int, int>>& volumes, const Vec3& lo, const Vec3& hi) {
+    out_.text("$PartitionedEntities\n");
+    if (bin_) {
+      out_.binary(static_cast<std::uint64_t>(n_parts));
+      out_.binary(std::uint64_t{0});
+    } else {
+      out_.print("{}\n0\n", n_parts);
+    }
+    count_line({0, 0, static_cast<std::int64_t>(surfaces.size()), static_cast<std::int64_t>(volumes.size())});
+    for (int dim : {2, 3}) {
+      for (const auto& [tag, parent] : dim == 2 ? surfaces : volumes) {
+        if (bin_) {
+          out_.binary(std::int32_t{tag});
+          out_.binary(std::int32_t{dim});
+          out_.binary(std::int32_t{parent});
+          out_.binary(std::uint64_t{1});
+          out_.binary(std::int32_t{partition});
+          for (int k = 0; k < 3; ++k) out_.binary(lo[k]);
+          for (int k = 0; k < 3; ++k) out_.binary(hi[k]);
+          out_.binary(std::uint64_t{0});
+          out_.binary(std::uint64_t{0});
+        } else {
+          out_.print("{} {} {} 1 {} ", tag, dim, parent, partition);
+          for (int k = 0; k < 3; ++k) {
+            out_.real(lo[k]);
+            out_.text(" ");
+          }
+          for (int k = 0; k < 3; ++k) {
+            out_.real(hi[k]);
+            out_.text(" ");
+          }
+          out_.text("0 0\n");
+        }
+      }
+    }
+    end_binary();
+    out_.text("$EndPartitionedEntities\n");
   }
 
   void flush() { out_.flush(); }
@@ -1271,9 +1320,165 @@ void write_msh_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o
   file.commit();
 }
 
-void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
+namespace {
+
+/// A piece of a partitioned mesh as Gmsh writes it with Mesh.PartitionSplitMeshFiles = 1
+/// (docs/FORMATS.md "Partitioned output"): the model entities in $Entities, this partition's
+/// entities in $PartitionedEntities, nodes and elements on those with their global tags.
+void write_msh_part(const path& p, const HexMesh& m, const MeshWriteOptions& o, const MeshPart& part) {
+  if (o.msh_version != 41)
+    throw InvalidInputError(
+        fmt::format("cannot write '{}': partitioned MSH is written as version 4.1 only", p.string()));
+  const std::size_t nh = m.hexes.size();
+  if (part.global_node.size() != m.nodes.size() || part.global_hex.size() != nh)
+    throw InvalidInputError(
+        fmt::format("part {}: {} global node ids for {} nodes, {} global hex ids for {} hexes", part.part,
+                    part.global_node.size(), m.nodes.size(), part.global_hex.size(), nh));
+  const std::vector<CellArray> arrays = cell_arrays(m);
+  const int nb = part_block_count(m, part);
+  const auto k64 = static_cast<std::int64_t>(m.surfaces.size());
+  const std::int64_t pi = part.part;
+  // Tags: physical surface g+1, physical volume k+1+b; model entities g+1 / b+1; partition
+  // entities after them, distinct in every part so that the pieces merge into one model.
+  const std::int64_t last = std::max(k64 + (pi + 1) * k64, std::int64_t{nb} + (pi + 1) * nb) + k64 + nb;
+  if (last > std::numeric_limits<std::int32_t>::max())
+    throw InvalidInputError(fmt::format(
+        "cannot write '{}': too many parts, groups or blocks for Gmsh's entity tags", p.string()));
+  const int k = static_cast<int>(k64);
+  auto psurf = [&](int g) { return static_cast<int>(k64 + pi * k64 + g + 1); };
+  auto pvol = [&](Index b) { return static_cast<int>(std::int64_t{nb} + pi * nb + b + 1); };
+  auto block_of = [&m](std::size_t e) { return m.block.empty() ? Index{0} : m.block[e]; };
+  for (std::size_t e = 0; e < nh; ++e)
+    if (block_of(e) >= nb)
+      throw InvalidInputError(
+          fmt::format("part {}: hex {} is in block {} of {}", part.part, e, block_of(e), nb));
+  AtomicFile file(p, o.binary);
+  MshWriter w(file.stream(), o);
+  w.header();
+  std::vector<std::tuple<int, int, std::string>> names;
+  for (int g = 0; g < k; ++g) names.emplace_back(2, g + 1, m.surfaces[static_cast<std::size_t>(g)].name);
+  for (int b = 0; b < nb; ++b) names.emplace_back(3, k + 1 + b, part_block_name(m, nb, b));
+  w.physical_names(names);
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+  if (!m.nodes.empty()) {
+    lo = hi = m.nodes[0];
+    for (const Vec3& q : m.nodes) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+  }
+  std::vector<std::pair<int, int>> surfaces, volumes, psurfaces, pvolumes, psurf_phys, pvol_phys;
+  for (int g = 0; g < k; ++g) {
+    surfaces.emplace_back(g + 1, g + 1);
+    psurfaces.emplace_back(psurf(g), g + 1);
+    psurf_phys.emplace_back(psurf(g), g + 1);
+  }
+  for (int b = 0; b < nb; ++b) {
+    volumes.emplace_back(b + 1, k + 1 + b);
+    pvolumes.emplace_back(pvol(b), b + 1);
+    pvol_phys.emplace_back(pvol(b), k + 1 + b);
+  }
+  w.entities(surfaces, volumes, lo, hi);
+  w.partitioned_entities(part.n_parts, part.part + 1, psurfaces, pvolumes, lo, hi);
+  // meshio (5.0) ignores $PartitionedEntities and looks the elements' entities up in $Entities:
+  // a second $Entities gives the partition entities their physical tags (Gmsh adds them to the
+  // partition entities it just made; listed before $PartitionedEntities they would become plain
+  // entities).
+  w.entities(psurf_phys, pvol_phys, lo, hi);
+  w.nodes(
+      m.nodes.size(), 3, pvol(nh > 0 ? block_of(0) : 0),
+      [&](std::size_t i) { return part.global_node[i] + 1; }, [&](std::size_t i) { return m.nodes[i]; });
+  std::vector<MshWriter::Block> blocks;
+  const bool order2 = check_second_order(m);
+  for (std::size_t e = 0; e < nh;) {
+    const Index id = block_of(e);
+    std::size_t end = e;
+    while (end < nh && block_of(end) == id) ++end;
+    const std::size_t first = e;
+    auto tag = [&part, first](std::size_t i) { return part.global_hex[first + i] + 1; };
+    if (order2) {
+      blocks.push_back({3, pvol(id), k + 1 + static_cast<int>(id), m.nodes_per_hex == 20 ? 17 : 12,
+                        m.nodes_per_hex, end - e, tag, [&m, &part, first](std::size_t i, int c) {
+                          const Index v = m.hexes2[first + i][static_cast<std::size_t>(c)];
+                          return part.global_node[static_cast<std::size_t>(v)] + 1;
+                        }});
+    } else {
+      blocks.push_back({3, pvol(id), k + 1 + static_cast<int>(id), 5, 8, end - e, tag,
+                        [&m, &part, first](std::size_t i, int c) {
+                          const Index v = m.hexes[first + i][static_cast<std::size_t>(c)];
+                          return part.global_node[static_cast<std::size_t>(v)] + 1;
+                        }});
+    }
+    e = end;
+  }
+  // A quad's tag comes from its group, hex and face, so it is the same whichever part writes it:
+  // H + g·6H + 6·(global hex) + local face + 1 (H = global hex count), past every hex tag.
+  const std::vector<Index> owner = face_group_owners(m);
+  std::vector<std::int64_t> quad_tags;
+  std::deque<std::vector<std::array<Index, 9>>> quad9s;
+  const std::int64_t ng = std::max<std::int64_t>(part.n_global_hexes, 1);
+  std::size_t qi = 0;
+  for (int g = 0; g < k; ++g) {
+    const FaceGroup& grp = m.surfaces[static_cast<std::size_t>(g)];
+    std::vector<int> lf = grp.local_face;
+    if (lf.size() != grp.quads.size()) {
+      lf.clear();
+      for (const auto& hf : match_hex_faces(m.hexes, grp.quads)) lf.push_back(hf.second);
+    }
+    const std::size_t first = quad_tags.size();
+    for (std::size_t i = 0; i < grp.quads.size(); ++i, ++qi) {
+      const std::int64_t gh = part.global_hex[static_cast<std::size_t>(owner[qi])];
+      quad_tags.push_back(ng + g * 6 * ng + 6 * gh + lf[i] + 1);
+    }
+    auto tag = [&quad_tags, first](std::size_t i) { return quad_tags[first + i]; };
+    if (order2) {
+      const std::size_t gi = quad9s.size();
+      quad9s.emplace_back();
+      for (std::size_t i = 0; i < grp.quads.size(); ++i) {
+        const auto q = group_quad9(m, grp, i);
+        if (!q)
+          throw InvalidMeshError(fmt::format(
+              "face group '{}': quad {} is not a face of its hex, so its second-order nodes are unknown",
+              grp.name, i));
+        quad9s.back().push_back(*q);
+      }
+      blocks.push_back({2, psurf(g), g + 1, m.nodes_per_hex == 20 ? 16 : 10, m.nodes_per_hex == 20 ? 8 : 9,
+                        grp.quads.size(), tag, [&quad9s, &part, gi](std::size_t i, int c) {
+                          const Index v = quad9s[gi][i][static_cast<std::size_t>(c)];
+                          return part.global_node[static_cast<std::size_t>(v)] + 1;
+                        }});
+    } else {
+      blocks.push_back({2, psurf(g), g + 1, 3, 4, grp.quads.size(), tag, [&grp, &part](std::size_t i, int c) {
+                          const Index v = grp.quads[i][static_cast<std::size_t>(c)];
+                          return part.global_node[static_cast<std::size_t>(v)] + 1;
+                        }});
+    }
+  }
+  // meshio (5.0) cannot read an element block of no elements: a group without quads in this part
+  // keeps its entity but has no block.
+  blocks.erase(
+      std::remove_if(blocks.begin(), blocks.end(), [](const MshWriter::Block& b) { return b.count == 0; }),
+      blocks.end());
+  w.elements(blocks);
+  for (const CellArray& a : arrays) {
+    w.element_data(
+        a.name, nh + owner.size(),
+        [&a, &owner, nh](std::size_t i) {
+          const std::size_t e = i < nh ? i : static_cast<std::size_t>(owner[i - nh]);
+          return a.real ? (*a.real)[e] : static_cast<double>((*a.integer)[e]);
+        },
+        [&](std::size_t i) { return i < nh ? part.global_hex[i] + 1 : quad_tags[i - nh]; });
+  }
+  w.flush();
+  file.commit();
+}
+
+}  // namespace
+
+void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, const MeshPart* part) {
   check_options(o);
   check_hex_mesh(m);
+  if (part) return write_msh_part(p, m, o, *part);
   const std::vector<CellArray> arrays = cell_arrays(m);
   // One elementary volume and one physical volume per block; a mesh of one unnamed block keeps the
   // one volume named volume_name (entity 1 in 4.1, elementary block + 1 in 2.2) of old.

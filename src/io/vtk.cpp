@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/partitioned.hpp>
 #include <set>
 
 #include "cursor.hpp"
@@ -1427,6 +1428,18 @@ HexMesh read_vtu_hex(Cursor c) {
   return hex_from_vtk(r.cursor(), d);
 }
 
+VtuPiece read_vtu_hex_piece(const path& p) {
+  VtuReader r(Cursor::open(p));
+  VtkData d = r.parse();
+  VtuPiece piece;
+  for (const VtkArray& a : d.cell_arrays) piece.cell_array_names.push_back(a.name);
+  for (VtkArray& a : d.point_arrays) {
+    if (a.components == 1 && a.values.size() == d.x.size()) piece.point_arrays.emplace_back(a.name, a.values);
+  }
+  piece.mesh = hex_from_vtk(r.cursor(), d);
+  return piece;
+}
+
 void write_vtk_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o) {
   check_options(o);
   check_poly_mesh(m);
@@ -1542,7 +1555,7 @@ void write_vtu_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o
   file.commit();
 }
 
-void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
+void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, const MeshPart* part) {
   check_options(o);
   check_hex_mesh(m);
   const std::vector<CellArray> arrays = cell_arrays(m);
@@ -1577,7 +1590,20 @@ void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   Out out(file.stream(), o.precision);
   VtuSink sink(out, o);
   vtu_begin(sink, m.nodes.size(), nc, field_data);
-  if (!arrays.empty() || !m.surfaces.empty()) {
+  if (part) {
+    // A .pvtu piece: the global ids (docs/FORMATS.md "Partitioned output"); a quad gets its hex's.
+    if (part->global_node.size() != m.nodes.size() || part->global_hex.size() != nh)
+      throw InvalidInputError(
+          fmt::format("part {}: {} global node ids for {} nodes, {} global hex ids for {} hexes", part->part,
+                      part->global_node.size(), m.nodes.size(), part->global_hex.size(), nh));
+    out.text("      <PointData>\n");
+    vtu_array(
+        sink, "GlobalNodeId", "Int64", m.nodes.size(),
+        [&](std::size_t i) { out.print("{}", part->global_node[i]); },
+        [&](std::size_t i) { return part->global_node[i]; });
+    out.text("      </PointData>\n");
+  }
+  if (!arrays.empty() || !m.surfaces.empty() || part) {
     out.text("      <CellData>\n");
     for (const CellArray& a : arrays) {
       vtu_array(
@@ -1598,6 +1624,12 @@ void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
           sink, "face_group", "Int32", nc,
           [&](std::size_t i) { out.print("{}", i < nh ? Index{-1} : group_of[i - nh]); },
           [&](std::size_t i) { return i < nh ? Index{-1} : group_of[i - nh]; });
+    }
+    if (part) {
+      vtu_array(
+          sink, "GlobalElementId", "Int64", nc,
+          [&](std::size_t i) { out.print("{}", part->global_hex[hex_of(i)]); },
+          [&](std::size_t i) { return part->global_hex[hex_of(i)]; });
     }
     out.text("      </CellData>\n");
   }

@@ -30,3 +30,16 @@ set_tests_properties(io.vtkxml.make PROPERTIES FIXTURES_SETUP io_vtkxml SKIP_RET
 add_test(NAME io.vtkxml.read COMMAND test_io --gtest_filter=ForeignFiles.*)
 set_tests_properties(io.vtkxml.read PROPERTIES FIXTURES_REQUIRED io_vtkxml
   ENVIRONMENT RIGIDSWEEP_FOREIGN_DIR=${IO_VTKXML} TIMEOUT 60)
+
+# io.parts.*: partitioned output (.pvtu, partitioned MSH 4.1, Exodus Nemesis) read back by VTK's
+# vtkXMLPUnstructuredGridReader, Gmsh (every piece merged into one model), meshio and netCDF4.
+add_executable(io_write_parts ${CMAKE_CURRENT_SOURCE_DIR}/readback/write_parts.cpp)
+target_link_libraries(io_write_parts PRIVATE rigidsweep_io fmt::fmt)
+set(IO_PARTS ${CMAKE_CURRENT_BINARY_DIR}/io_parts)
+add_test(NAME io.parts.write COMMAND io_write_parts ${IO_PARTS})
+set_tests_properties(io.parts.write PROPERTIES FIXTURES_SETUP io_parts)
+foreach(reader vtk gmsh meshio netcdf)
+  add_test(NAME io.parts.${reader}
+    COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readback_parts.py ${reader} ${IO_PARTS})
+  set_tests_properties(io.parts.${reader} PROPERTIES FIXTURES_REQUIRED io_parts SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()

@@ -9,7 +9,8 @@
 
 namespace rigidsweep {
 
-enum class MeshFormat { obj, off, msh, vtk, vtu, inp, exo, svg };
+/// `pvtu`: a partitioned VTU (a .pvtu master over .vtu pieces; io/partitioned.hpp).
+enum class MeshFormat { obj, off, msh, vtk, vtu, inp, exo, svg, pvtu };
 
 /// \throw InvalidInputError for an unknown extension (the message lists the known ones)
 MeshFormat format_from_path(const std::filesystem::path& path);
@@ -37,7 +38,8 @@ PolyMesh2 read_poly_mesh(const std::filesystem::path& path);
 void write_poly_mesh(const std::filesystem::path& path, const PolyMesh2& mesh,
                      const MeshWriteOptions& options = {});
 
-/// Reads a hexahedral mesh (.msh .vtk .vtu) with its groups where the format has them.
+/// Reads a hexahedral mesh (.msh .vtk .vtu, and .pvtu: its pieces joined, io/partitioned.hpp) with
+/// its groups where the format has them.
 HexMesh read_hex_mesh(const std::filesystem::path& path);
 
 /// The readers over bytes already in memory (fuzzing, embedded data): `format` replaces the
@@ -47,7 +49,8 @@ PolyMesh2 read_poly_mesh_from_memory(std::string data, MeshFormat format,
                                      const std::string& label = "<memory>");
 HexMesh read_hex_mesh_from_memory(std::string data, MeshFormat format, const std::string& label = "<memory>");
 
-/// Writes a hex mesh with its groups and cell fields (.msh .vtu .vtk .inp .exo).
+/// Writes a hex mesh with its groups and cell fields (.msh .vtu .vtk .inp .exo; .pvtu writes one
+/// piece and its master, io/partitioned.hpp writes several).
 void write_hex_mesh(const std::filesystem::path& path, const HexMesh& mesh,
                     const MeshWriteOptions& options = {});
 
