@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -131,7 +132,11 @@ StagedOutputs::~StagedOutputs() {
   for (const Entry& e : entries_) {
     if (e.done) continue;
     std::error_code ec;
-    std::filesystem::remove(e.temporary, ec);
+    if (e.folder.empty()) {
+      std::filesystem::remove(e.temporary, ec);
+    } else {
+      std::filesystem::remove_all(e.folder, ec);
+    }
   }
 }
 
@@ -140,7 +145,17 @@ std::filesystem::path StagedOutputs::stage(const std::filesystem::path& target) 
       target.has_parent_path() ? target.parent_path() : std::filesystem::path();
   const std::string name = fmt::format(".{}.staged-{}-{}{}", target.filename().string(), ::getpid(),
                                        entries_.size(), target.extension().string());
-  Entry e{target, folder / name, false};
+  Entry e{target, folder / name, false, {}};
+  std::string ext = target.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext == ".pvtu") {
+    // The pieces are named after the master: stage them all under their final names.
+    e.folder = folder / name;
+    e.temporary = e.folder / target.filename();
+    std::error_code ec;
+    std::filesystem::create_directory(e.folder, ec);
+    if (ec) throw IoError(fmt::format("cannot write '{}': {}", target.string(), ec.message()));
+  }
   entries_.push_back(e);
   return entries_.back().temporary;
 }
@@ -151,11 +166,30 @@ void StagedOutputs::commit_all() {
     if (!std::filesystem::exists(e.temporary, ec)) {
       throw IoError(fmt::format("internal: staged output for '{}' was not written", e.target.string()));
     }
+    if (!e.folder.empty()) {
+      // Nothing moves if a piece cannot go where it belongs.
+      for (const auto& f : std::filesystem::directory_iterator(e.folder, ec)) {
+        const std::filesystem::path to = e.target.parent_path() / f.path().filename();
+        if (std::filesystem::is_directory(to))
+          throw IoError(fmt::format("cannot write '{}' (a piece of '{}'): a folder of that name exists",
+                                    to.string(), e.target.string()));
+      }
+      // The pieces first, the master (which names them) last.
+      for (const auto& f : std::filesystem::directory_iterator(e.folder, ec)) {
+        if (f.path().filename() == e.target.filename()) continue;
+        std::filesystem::rename(f.path(), e.target.parent_path() / f.path().filename(), ec);
+        if (ec) break;
+      }
+      if (ec)
+        throw IoError(
+            fmt::format("cannot move the pieces of '{}' into place: {}", e.target.string(), ec.message()));
+    }
     std::filesystem::rename(e.temporary, e.target, ec);
     if (ec) {
       throw IoError(
           fmt::format("cannot move the output into place at '{}': {}", e.target.string(), ec.message()));
     }
+    if (!e.folder.empty()) std::filesystem::remove(e.folder, ec);
     e.done = true;
   }
 }
@@ -195,8 +229,8 @@ void add_vtu_write_flags(CLI::App& sub, MeshWriteOptions& o, const std::string& 
 
 void check_vtu_write_flags(const MeshWriteOptions& o, MeshFormat output) {
   const bool vtu_flags = o.vtu_encoding != VtuEncoding::ascii || o.compress;
-  if (vtu_flags && output != MeshFormat::vtu)
-    throw CliError("--vtu-encoding and --compress apply to .vtu output only");
+  if (vtu_flags && output != MeshFormat::vtu && output != MeshFormat::pvtu)
+    throw CliError("--vtu-encoding and --compress apply to .vtu and .pvtu output only");
   if (o.compress && o.vtu_encoding == VtuEncoding::ascii)
     throw CliError("--compress needs --vtu-encoding binary or appended (ASCII data is not compressed)");
 }

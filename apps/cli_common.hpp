@@ -101,7 +101,8 @@ public:
     try {
       write(temporary);
     } catch (const IoError& e) {
-      throw IoError(naming_target(e.what(), temporary, target));
+      throw IoError(naming_target(naming_target(e.what(), temporary, target), entries_.back().folder,
+                                  target.parent_path()));
     }
   }
   /// Renames every staged file to its target. \throw IoError (the remaining ones are removed)
@@ -112,6 +113,9 @@ private:
     std::filesystem::path target;
     std::filesystem::path temporary;
     bool done = false;
+    /// A .pvtu (a master and its pieces) is staged as a hidden folder holding files of the final
+    /// names; commit_all() moves them beside the target, the master last.
+    std::filesystem::path folder;
   };
   std::vector<Entry> entries_;
 };
@@ -121,7 +125,7 @@ private:
 
 /// Extensions read_poly_mesh() takes, and read_hex_mesh().
 inline constexpr const char* kPlanarInputs = ".obj .off .msh .vtk .vtu";
-inline constexpr const char* kHexInputs = ".msh .vtk .vtu";
+inline constexpr const char* kHexInputs = ".msh .vtk .vtu .pvtu";
 
 /// The .vtu output flags, bound into MeshWriteOptions: --vtu-encoding ascii|binary|appended and
 /// --compress (zlib; binary or appended only).

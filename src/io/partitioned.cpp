@@ -322,16 +322,31 @@ StagedFiles stage_part(const fs::path& out, const MeshPart& part, const MeshWrit
   StagedFiles staged;
   const fs::path target = part_paths(out, part.part, part.n_parts).front();
   const fs::path tmp = staged.stage(target);
-  switch (f) {
-    case PartFormat::pvtu:
-      io_detail::write_vtu_hex(tmp, part.mesh, options, &part);
-      break;
-    case PartFormat::msh:
-      io_detail::write_msh_hex(tmp, part.mesh, options, &part);
-      break;
-    case PartFormat::exo:
-      io_detail::write_exo_hex(tmp, part.mesh, options, &part);
-      break;
+  // The writers name the file they write, the temporary: messages name the target instead.
+  const auto named = [&](const std::string& what) {
+    std::string s = what;
+    for (std::size_t at; (at = s.find(tmp.string())) != std::string::npos;)
+      s.replace(at, tmp.string().size(), target.string());
+    return s;
+  };
+  try {
+    switch (f) {
+      case PartFormat::pvtu:
+        io_detail::write_vtu_hex(tmp, part.mesh, options, &part);
+        break;
+      case PartFormat::msh:
+        io_detail::write_msh_hex(tmp, part.mesh, options, &part);
+        break;
+      case PartFormat::exo:
+        io_detail::write_exo_hex(tmp, part.mesh, options, &part);
+        break;
+    }
+  } catch (const IoError& e) {
+    throw IoError(named(e.what()));
+  } catch (const InvalidMeshError& e) {
+    throw InvalidMeshError(named(e.what()), e.element(), e.vertex());
+  } catch (const InvalidInputError& e) {
+    throw InvalidInputError(named(e.what()));
   }
   return staged;
 }

@@ -6,7 +6,7 @@
 
 For each case the extensions named in `--help` for the input are compared with the extensions the
 subcommand really reads: one small mesh is written by rigidsweep itself in every format it writes
-(.obj .off .msh .vtk .vtu planar; .msh .vtk .vtu .inp .exo hex; .svg), and each file is given to the
+(.obj .off .msh .vtk .vtu planar; .msh .vtk .vtu .pvtu .inp .exo hex; .svg), and each file is given to the
 subcommand. An extension listed but refused, or read but not listed, fails the case.
 """
 import argparse
@@ -51,7 +51,7 @@ def samples(cli, examples, tmp):
             raise AssertionError(f"deform -o {out}: {p.stderr}")
         planar[ext] = out
     spec = os.path.join(examples, "sweep_circle_to_square.json")
-    for ext in (".msh", ".vtk", ".vtu", ".inp", ".exo"):
+    for ext in (".msh", ".vtk", ".vtu", ".pvtu", ".inp", ".exo"):
         out = os.path.join(tmp, "hex" + ext)
         p = run(cli, ["sweep", spec, "-o", out, "-q"], tmp)
         if p.returncode == 0:
