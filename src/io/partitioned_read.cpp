@@ -177,6 +177,11 @@ HexMesh read_pvtu_hex(const fs::path& path) {
       throw IoError(fmt::format("{}:{}: the piece '{}' does not exist or is not a file", path.string(),
                                 ref.line, ref.path.string()));
     io_detail::VtuPiece piece = io_detail::read_vtu_hex_piece(ref.path);
+    if (piece.mesh.hexes.empty()) {
+      // An empty part: it has no layer / block arrays to agree with (HexMesh holds none for no hex).
+      read.push_back(std::move(piece));
+      continue;
+    }
     std::set<std::string> have_points,
         have_cells(piece.cell_array_names.begin(), piece.cell_array_names.end());
     for (const auto& a : piece.point_arrays) have_points.insert(a.first);
@@ -263,9 +268,11 @@ HexMesh read_pvtu_hex(const fs::path& path) {
       auto& fields = read[p].mesh.cell_fields;
       auto it = std::find_if(fields.begin(), fields.end(),
                              [](const CellField& f) { return f.name == "GlobalElementId"; });
-      if (it == fields.end())
+      if (it == fields.end()) {
+        if (read[p].mesh.hexes.empty()) continue;
         throw ParseError(pieces[p].path.string(), 0,
                          "GlobalElementId is not a one-component array of every cell");
+      }
       for (std::size_t e = 0; e < it->values.size(); ++e) {
         const auto id = id_of(it->values[e]);
         if (!id)
@@ -293,7 +300,11 @@ HexMesh read_pvtu_hex(const fs::path& path) {
   std::vector<std::vector<Index>> hex_map(read.size());
   for (std::size_t p = 0; p < read.size(); ++p) hex_map[p].assign(read[p].mesh.hexes.size(), -1);
   const HexMesh& m0 = read.front().mesh;
-  const bool layers = !m0.layer.empty(), blocks = !m0.block.empty();
+  // Whether hexes have layers / blocks: from the first piece holding hexes (a part may be empty).
+  const auto full =
+      std::find_if(read.begin(), read.end(), [](const auto& r) { return r.mesh.n_hexes() > 0; });
+  const HexMesh& mh = full == read.end() ? m0 : full->mesh;
+  const bool layers = !mh.layer.empty(), blocks = !mh.block.empty();
   for (std::size_t p = 0; p < read.size(); ++p) {
     const HexMesh& m = read[p].mesh;
     const auto bad = [&](const std::string& what) {
@@ -308,6 +319,7 @@ HexMesh read_pvtu_hex(const fs::path& path) {
     for (const FaceGroup& g : m.surfaces) a.push_back(g.name);
     for (const FaceGroup& g : m0.surfaces) b.push_back(g.name);
     if (a != b) bad("its face groups");
+    if (m.hexes.empty()) continue;
     a.clear();
     b.clear();
     for (const CellField& f : m.cell_fields) a.push_back(f.name);

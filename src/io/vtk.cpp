@@ -1436,6 +1436,18 @@ VtuPiece read_vtu_hex_piece(const path& p) {
   for (VtkArray& a : d.point_arrays) {
     if (a.components == 1 && a.values.size() == d.x.size()) piece.point_arrays.emplace_back(a.name, a.values);
   }
+  if (d.n_cells() == 0) {
+    // An empty part (a rank without hexes): its groups and arrays, nothing in them.
+    HexMesh& m = piece.mesh;
+    if (d.face_group_names)
+      for (const std::string& n : *d.face_group_names) m.surfaces.push_back({n, {}, {}, {}});
+    m.block_names = std::move(d.block_names);
+    for (const VtkArray& a : d.cell_arrays)
+      if (a.name != "layer" && a.name != "block" && a.name != "face_group")
+        m.cell_fields.push_back({a.name, {}});
+    m.nodes = std::move(d.x);
+    return piece;
+  }
   piece.mesh = hex_from_vtk(r.cursor(), d);
   return piece;
 }
@@ -1558,7 +1570,15 @@ void write_vtu_poly(const path& p, const PolyMesh2& m, const MeshWriteOptions& o
 void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, const MeshPart* part) {
   check_options(o);
   check_hex_mesh(m);
-  const std::vector<CellArray> arrays = cell_arrays(m);
+  std::vector<CellArray> arrays = cell_arrays(m);
+  // An empty part cannot tell whether the mesh has layers and blocks (no hex to hold them): its
+  // piece lists both, empty, so the master's arrays (from a part with hexes) are all found.
+  static const std::vector<Index> no_values;
+  if (part && m.hexes.empty()) {
+    for (const char* name : {"block", "layer"})
+      if (std::none_of(arrays.begin(), arrays.end(), [&](const CellArray& a) { return a.name == name; }))
+        arrays.insert(arrays.begin(), CellArray{name, nullptr, &no_values});
+  }
   // Face groups: their quads follow the hexes as VTK_QUAD cells, group after group; the cell
   // arrays give a quad the value of the hex it bounds, `face_group` its group (-1 for hexes).
   std::vector<std::string> group_names;

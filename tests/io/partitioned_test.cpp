@@ -365,6 +365,23 @@ TEST(Partitioned, AFailingStageLeavesNothingAndKeepsPreviousFiles) {
     expect_error<InvalidInputError>([&] { stage_part(d / "x.exo", parts[0]); }, {"no Exodus II support"});
 }
 
+TEST(Partitioned, AnEmptyPartIsWrittenAndReadBack) {
+  const HexMesh m = two_block_box(4, 2, 2);
+  std::vector<int> p(m.hexes.size());
+  for (std::size_t e = 0; e < p.size(); ++e) p[e] = e % 2 == 0 ? 0 : 2;  // part 1 holds nothing
+  const std::vector<MeshPart> parts = split_mesh(m, p, 3);
+  ASSERT_TRUE(parts[1].mesh.hexes.empty());
+  const fs::path d = temp_dir("empty_part");
+  write_partitioned(d / "e.pvtu", parts);
+  expect_same_mesh(read_hex_mesh(d / "e.pvtu"), m);
+  write_partitioned(d / "e.msh", parts);
+  EXPECT_TRUE(fs::exists(d / "e_2.msh"));
+  if (has_exodus_support()) {
+    write_partitioned(d / "e.exo", parts);
+    EXPECT_TRUE(fs::exists(d / "e.exo.3.1"));
+  }
+}
+
 TEST(Partitioned, MshPiecesCarryGlobalTagsAndPartitionEntities) {
   const HexMesh m = two_block_box(4, 2, 2);
   const std::vector<MeshPart> parts = split_mesh(m, scattered_parts(m, 2), 2);
