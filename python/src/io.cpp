@@ -235,7 +235,7 @@ Raises ParseError ('FILE:LINE: ...'), IoError.)doc");
       py::arg("path"),
       R"doc(read_hex_mesh(path) -> HexMesh
 
-Reads a hexahedral mesh (.msh .vtk .vtu, by extension) with its groups where the format has them.
+Reads a hexahedral mesh (.msh .vtk .vtu .pvtu, by extension) with its groups where the format has them.
 Raises ParseError, IoError.)doc");
 
   m.def(
@@ -259,7 +259,7 @@ Raises ParseError, IoError.)doc");
       (std::string(
            "write_hex_mesh(path, mesh, hexes=None, *, layer=None, msh_version=41, binary=False,\n"
            "               precision=17)\n\n"
-           "Writes a hex mesh (.msh .vtu .vtk .inp .exo, by extension), atomically: either a HexMesh\n"
+           "Writes a hex mesh (.msh .vtu .pvtu .vtk .inp .exo, by extension), atomically: either a HexMesh\n"
            "(with its groups and cell fields) or nodes ((n, 3) float64) and hexes ((m, 8) ints) arrays,\n"
            "with an optional per-hex layer.\n") +
        write_options_doc + "Raises IoError, InvalidInputError.")
