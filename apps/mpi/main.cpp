@@ -26,6 +26,7 @@
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/atomic_file.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
+#include <rigidsweep/io/partitioned.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
 #include <rigidsweep/sweep/cad_groups.hpp>
 #include <rigidsweep/sweep/cad_session.hpp>
@@ -310,11 +311,12 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   // ---- what can be checked before reading anything (the same on every rank) ----
   std::optional<Failure> failed = attempt([&] {
     if (a.output.empty()) throw CliError("--output is required");
-    if (!a.gather)
-      throw CliError(
-          "without --gather the mesh would be written in pieces (.pvtu, partitioned .msh, Nemesis .exo), "
-          "which this build cannot write yet: add --gather to write one file from rank 0");
     const MeshFormat format = format_from_path(a.output);
+    if (!a.gather && format != MeshFormat::pvtu && format != MeshFormat::msh && format != MeshFormat::exo)
+      throw CliError(fmt::format(
+          "without --gather the mesh is written in pieces, one per rank: -o must end in .pvtu (VTU pieces), "
+          ".msh (partitioned MSH 4.1) or .exo (Nemesis), not '{}'; add --gather to write one file",
+          a.output));
     if (format == MeshFormat::obj || format == MeshFormat::off || format == MeshFormat::svg)
       throw CliError(
           fmt::format("cannot write a hex mesh to '{}': use .msh, .vtu, .vtk, .inp or .exo", a.output));
@@ -461,7 +463,20 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
           m.quality.worst.empty() ? -1 : m.quality.worst.front().id);
     const Stopwatch write_clock;
     cli::StagedOutputs staged;
-    staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh); });
+    StagedFiles pieces;
+    if (a.gather) {
+      staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh); });
+    } else {
+      // One piece per rank, holding the groups that rank swept; written by rank 0 from the gathered
+      // mesh (docs/MPI.md "Pieces"), all staged before any is renamed into place.
+      std::vector<int> part_of_hex;
+      part_of_hex.reserve(static_cast<std::size_t>(mesh.n_hexes()));
+      for (std::size_t g = 0; g < sizes.size(); ++g)
+        part_of_hex.insert(part_of_hex.end(), static_cast<std::size_t>(sizes[g].hexes), rank_of_group[g]);
+      std::vector<MeshPart> mesh_parts = split_mesh(mesh, part_of_hex, comm.size());
+      for (const MeshPart& p : mesh_parts) pieces.append(stage_part(a.output, p));
+      pieces.append(stage_master(a.output, mesh_parts.front()));
+    }
     m.write_seconds = write_clock.seconds();
     m.total_seconds = total.seconds();
     if (!a.report.empty()) {
@@ -472,6 +487,7 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
         f.commit();
       });
     }
+    pieces.commit();
     staged.commit_all();
   });
   if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
@@ -503,8 +519,10 @@ int run(int argc, char** argv) {
   sub->add_option("-o,--output", a.output, "Hex mesh (.msh .vtu .vtk .inp .exo), written by rank 0")
       ->required()
       ->type_name("FILE");
-  sub->add_flag("--gather", a.gather,
-                "Gather the mesh to rank 0 and write one ordinary file (required for now)");
+  sub->add_flag(
+      "--gather", a.gather,
+      "Write one ordinary file (from rank 0); without it -o X.pvtu, X.msh or X.exo writes one piece "
+      "per rank (docs/MPI.md)");
   sub->add_option("--report", a.report, "JSON report: the sweep's, with every rank's figures under \"mpi\"")
       ->type_name("FILE");
   sub->add_flag("-q,--quiet", a.quiet, "Print only errors");

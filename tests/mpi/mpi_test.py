@@ -10,7 +10,8 @@ same_<example>: mpirun -np 1, 2 and 4 (oversubscribed) on examples/cad/<example>
 `rigidsweep sweep`'s after mapping (the same node coordinates to 1e-12 as a set, the same hexes as
 sets of corner coordinates, the same physical groups with the same elements); Gmsh's reader,
 meshio and `rigidsweep quality` read it; the report names a rank for every volume and merges every
-rank's figures. fail_<case>: a volume that cannot be swept, or a group that fails while it is
+rank's figures. pieces_pin_array: without --gather, one piece per rank (.pvtu, partitioned .msh,
+Nemesis .exo) that together are the gathered mesh. fail_<case>: a volume that cannot be swept, or a group that fails while it is
 swept on a rank other than 0: the exit code and the message are serial's, printed once (by rank 0),
 and nothing is written. An exit code of 77 is a skip (no mpirun).
 """
@@ -148,14 +149,103 @@ def same_hex20_np2(ctx):
 
 @case
 def refused_without_gather(ctx):
-    """No partitioned writers on this branch yet: refused before any work, nothing written."""
+    """Without --gather the output is one piece per rank: a format that has no pieces (.vtu) is
+    refused before any work, naming the ones that do, and nothing is written."""
     outdir = os.path.join(ctx.tmp, "out")
     os.makedirs(outdir)
-    p = mpirun(["sweep", os.path.join(ctx.examples, "cad", "stacked.step"), "-o", os.path.join(outdir, "m.msh")], 2,
+    p = mpirun(["sweep", os.path.join(ctx.examples, "cad", "stacked.step"), "-o", os.path.join(outdir, "m.vtu")], 2,
                ctx)
     check(p.returncode == 1, f"exit {p.returncode}")
-    check("add --gather" in p.stderr, p.stderr[-500:])
+    check("add --gather" in p.stderr and ".pvtu" in p.stderr, p.stderr[-500:])
     check(os.listdir(outdir) == [], f"left {os.listdir(outdir)}")
+
+
+@case
+def pieces_pin_array(ctx):
+    """Without --gather: -o X.pvtu, X.msh, X.exo write one piece per rank (and the .pvtu master).
+    Every piece holds the hexes of the groups its rank swept (the report's ranks); together they are
+    the gathered mesh: the project's own reader of the .pvtu gives its quality and counts, VTK's
+    parallel reader its points and hexes (as corner coordinates), Gmsh merging the .msh pieces and
+    meshio reading each Nemesis piece its counts."""
+    import numpy as np
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    for np_ in (2, 3):
+        d = os.path.join(ctx.tmp, f"np{np_}")
+        os.makedirs(d)
+        p = mpirun(["sweep", step, "-o", os.path.join(d, "g.msh"), "--gather", "--report", os.path.join(d, "g.json"),
+                    "-q"], np_, ctx)
+        check(p.returncode == 0, p.stderr[-800:])
+        for out in ("m.pvtu", "m.msh", "m.exo"):
+            p = mpirun(["sweep", step, "-o", os.path.join(d, out), "-q"], np_, ctx)
+            if out == "m.exo" and "Exodus" in p.stderr and p.returncode == 1:
+                continue  # a build without Exodus
+            check(p.returncode == 0, f"-np {np_} -o {out}: {p.stderr[-800:]}")
+        files = sorted(os.listdir(d))
+        want = {"g.msh", "g.json", "m.pvtu"} | {f"m_{r}.vtu" for r in range(np_)} | {
+            f"m_{r + 1}.msh" for r in range(np_)}
+        check(want <= set(files), f"-np {np_}: files {files}")
+        check(not [f for f in files if f.startswith(".")], f"-np {np_}: a temporary is left: {files}")
+        gathered = mesh_key(os.path.join(d, "g.msh"))
+        n_nodes, n_hexes = len(gathered[0]), len(gathered[1])
+        # The project's reader: the .pvtu is the gathered mesh.
+        qa, qb = os.path.join(d, "qa.json"), os.path.join(d, "qb.json")
+        for src, rep in ((os.path.join(d, "g.msh"), qa), (os.path.join(d, "m.pvtu"), qb)):
+            q = subprocess.run([ctx.cli, "quality", src, "--report", rep, "-q"], capture_output=True, text=True,
+                               timeout=120)
+            check(q.returncode == 0, f"rigidsweep quality {src}: {q.stderr}")
+        ja, jb = json.load(open(qa)), json.load(open(qb))
+        for key in ("elements", "inverted_count"):
+            check(ja[key] == jb[key], f"quality {key}: gathered {ja[key]}, pieces {jb[key]}")
+        sa, sb = ja["metrics"]["scaled_jacobian"], jb["metrics"]["scaled_jacobian"]
+        check(abs(sa["min"] - sb["min"]) <= 1e-12 and abs(sa["mean"] - sb["mean"]) <= 1e-12,
+              f"scaled Jacobians: gathered {sa}, pieces {sb}")
+        # VTK's own parallel reader.
+        import vtk
+        from vtk.util.numpy_support import vtk_to_numpy
+        r = vtk.vtkXMLPUnstructuredGridReader()
+        r.SetFileName(os.path.join(d, "m.pvtu"))
+        r.Update()
+        g = r.GetOutput()
+        pts = vtk_to_numpy(g.GetPoints().GetData())
+        rr = lambda x: tuple(round(float(v), 9) for v in x)
+        hexes = []
+        for c in range(g.GetNumberOfCells()):
+            if g.GetCellType(c) == 12:
+                ids = g.GetCell(c).GetPointIds()
+                hexes.append(sorted(rr(pts[ids.GetId(k)]) for k in range(8)))
+        check(len(pts) == n_nodes, f"VTK reads {len(pts)} points, the gathered mesh has {n_nodes}")
+        check(sorted(hexes) == gathered[1], "VTK's hexes (as corner coordinates) are not the gathered mesh's")
+        # Which rank swept which hexes: piece r holds exactly the hexes of the groups of rank r.
+        rep = json.load(open(os.path.join(d, "g.json")))["mpi"]
+        per_rank = {x["rank"]: 0 for x in rep["volumes"]}
+        for v in rep["volumes"]:
+            per_rank[v["rank"]] += v["hexes"]
+        for rank in range(np_):
+            pr = vtk.vtkXMLUnstructuredGridReader()
+            pr.SetFileName(os.path.join(d, f"m_{rank}.vtu"))
+            pr.Update()
+            pg = pr.GetOutput()
+            got = sum(1 for c in range(pg.GetNumberOfCells()) if pg.GetCellType(c) == 12)
+            check(got == per_rank.get(rank, 0), f"piece {rank}: {got} hexes, its rank swept {per_rank.get(rank, 0)}")
+        # Gmsh merging every .msh piece.
+        code = ("import gmsh, sys\n"
+                "gmsh.initialize(); gmsh.option.setNumber('General.Terminal', 0)\n"
+                + "".join(f"gmsh.merge({os.path.join(d, f'm_{k + 1}.msh')!r})\n" for k in range(np_))
+                + "print(len(set(gmsh.model.mesh.getElementsByType(5)[0])), len(set(gmsh.model.mesh.getNodes()[0])))\n"
+                "gmsh.finalize()\n")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+        check(out.returncode == 0, out.stderr[-500:])
+        gh, gn = map(int, out.stdout.split()[-2:])
+        check(gh >= n_hexes and gn >= n_nodes, f"Gmsh merges {gh} hexes and {gn} nodes of {n_hexes}, {n_nodes}")
+        check(gh == n_hexes, f"Gmsh's merged pieces hold {gh} hexes, the gathered mesh {n_hexes}")
+        # meshio on each Nemesis piece.
+        exo = sorted(f for f in files if f.startswith("m.exo."))
+        if exo:
+            import meshio
+            check(len(exo) == np_, f"{len(exo)} Nemesis pieces for {np_} ranks: {exo}")
+            total = sum(sum(len(c.data) for c in meshio.read(os.path.join(d, f), file_format="exodus").cells
+                            if c.type == "hexahedron") for f in exo)
+            check(total == n_hexes, f"the Nemesis pieces hold {total} hexes, the gathered mesh {n_hexes}")
 
 
 def fail_case(make_input, want_code):
