@@ -5,6 +5,7 @@
 #include <rigidsweep/config/sweep_spec.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/hex_stream_writer.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
@@ -44,6 +45,7 @@ struct SweepArgs {
   bool dry_run = false;
   bool no_optimize = false;
   bool no_slide = false;
+  bool stream = false;
   int order = 1;
   std::string element;
 };
@@ -96,7 +98,7 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
              r.source.n_faces(), nb, r.correspondence.loops.size(),
              r.correspondence.loops.size() == 1 ? "" : "s");
   fmt::print("  path          {}, {} layers{}\n", to_string(spec.path.type),
-             r.mesh.n_hexes() / std::max<Index>(1, r.source.n_faces()),
+             r.n_hexes / std::max<Index>(1, r.source.n_faces()),
              spec.path.twist_deg != 0.0 ? fmt::format(", twist {}°", short_number(spec.path.twist_deg)) : "");
   fmt::print("  corners       {}\n", r.correspondence.corners.empty()
                                          ? std::string("none")
@@ -137,8 +139,8 @@ void print_summary(const SweepArgs& a, const SweepSpec& spec, const SweepResult&
   fmt::print("  layers        {} (tried {}), {} interior layer{} untangled ({} elements were inverted)\n",
              to_string(r.layers_method), tried, layer_untangled, layer_untangled == 1 ? "" : "s",
              layer_inverted);
-  fmt::print("  hexes         {} hexes, {} nodes, inverted {}\n", r.mesh.n_hexes(), r.mesh.n_nodes(),
-             q.n_inverted);
+  fmt::print("  hexes         {} hexes, {} nodes, inverted {}{}\n", r.n_hexes, r.n_nodes, q.n_inverted,
+             r.streamed ? ", streamed layer by layer" : "");
   fmt::print("  quality       scaled Jacobian min {} mean {}", short_number(q.scaled_jacobian.min),
              short_number(q.scaled_jacobian.mean));
   for (const ThresholdCount& t : q.below) fmt::print(", < {:g}: {}", t.threshold, t.count);
@@ -286,6 +288,8 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
   }
   if (given("--layers-method")) spec.layers_method = parse_layers_method(a.layers_method);
   if (given("--twist")) throw CliError("--twist applies to a spec with a path, not to a CAD sweep");
+  if (a.stream)
+    throw CliError("--stream applies to a spec with a path (one volume), not to a CAD sweep; drop --stream");
   spec.element = element_override(sub, a, spec.element);
   const double read_seconds = read_clock.seconds();
 #ifndef RIGIDSWEEP_HAVE_GMSH
@@ -370,6 +374,42 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
 #endif
 }
 
+/// The write options of --stream: binary MSH 4.1, or VTU with raw appended data.
+MeshWriteOptions stream_write_options(const SweepArgs& a, MeshFormat format) {
+  MeshWriteOptions o = a.write;
+  o.msh_version = 41;
+  o.binary = true;
+  if (format == MeshFormat::vtu) o.vtu_encoding = VtuEncoding::appended;
+  return o;
+}
+
+/// --stream: the hexes go to the file layer by layer as they are made (docs/SWEEP.md "Streaming");
+/// the mesh and the report are committed together, as without it.
+template <class Stage>
+void run_streamed(const SweepArgs& a, const SweepSpec& spec, Sweeper& sweeper, Stage&& stage,
+                  double read_seconds, const MeshWriteOptions& write_options) {
+  SweepResult result;
+  QualityReport quality;
+  StagedOutputs staged;
+  staged.write(a.output, [&](const fs::path& p) {
+    HexStreamWriter writer(p, write_options);
+    stage([&] { result = sweeper.run(writer, &quality); });
+  });
+  if (!a.report.empty()) {
+    SweepReportContext context;
+    context.version = RIGIDSWEEP_VERSION;
+    context.spec_file = a.spec;
+    context.output_file = a.output;
+    context.read_seconds = read_seconds;
+    context.write_seconds = result.times.write;
+    context.quality = &quality;
+    staged.write(a.report, [&](const fs::path& p) { write_sweep_report(p, spec, result, context); });
+  }
+  throw_if_interrupted();
+  staged.commit_all();
+  if (!a.quiet) print_summary(a, spec, result, quality, read_seconds, result.times.write);
+}
+
 void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   // ---- what can be checked before reading anything ---------------------------------------------
   const fs::path spec_path(a.spec), out_path(a.output);
@@ -382,6 +422,16 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
     throw CliError(fmt::format("--msh-version must be 22 or 41, got {}", a.msh_version));
   if (a.binary && format != MeshFormat::msh) throw CliError("--binary applies to .msh output only");
   check_vtu_write_flags(a.write, format);
+  if (a.stream && !a.output.empty()) {
+    if (format == MeshFormat::msh && a.msh_version != 41)
+      throw CliError("--stream writes binary MSH 4.1: drop --msh-version 22");
+    if (format == MeshFormat::vtu && sub.count("--vtu-encoding") > 0 &&
+        a.write.vtu_encoding != VtuEncoding::appended)
+      throw CliError(
+          "--stream writes .vtu with raw appended data: use --vtu-encoding appended (or leave it out)");
+    const std::string why = hex_stream_refusal(out_path, stream_write_options(a, format));
+    if (!why.empty()) throw CliError(why);
+  }
   if (!a.output.empty()) check_output_path(out_path, "output mesh");
   if (!a.report.empty()) check_output_path(a.report, "report");
   check_distinct_outputs({out_path, fs::path(a.report)});
@@ -448,6 +498,10 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   stage([&] { sweeper.correspondence(); });
   stage([&] { sweeper.projection(); });
   stage([&] { sweeper.layers(); });
+  if (a.stream) {
+    run_streamed(a, spec, sweeper, stage, read_seconds, stream_write_options(a, format));
+    return;
+  }
   SweepResult result;
   stage([&] { result = sweeper.run(); });
   const auto [quality, write_seconds] = check_and_write(
@@ -520,6 +574,10 @@ void add_sweep_command(CLI::App& app) {
       ->capture_default_str()
       ->group(out_group);
   sub->add_flag("--binary", args->binary, "Binary .msh output")->group(out_group);
+  sub->add_flag("--stream", args->stream,
+                "Write the hexes layer by layer as they are made, holding a few layers instead of the mesh: "
+                ".msh (binary MSH 4.1) or .vtu (raw appended data); linear hexes, a spec with a path")
+      ->group(out_group);
   add_vtu_write_flags(*sub, args->write, out_group);
   sub->add_flag("-q,--quiet", args->quiet, "Print only warnings and errors")->group(out_group);
   sub->callback([sub, args] { run_sweep(*sub, *args); });

@@ -440,8 +440,7 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
                  {"loops", res.correspondence.loops.size()}};
   j["path"] = {
       {"type", std::string(to_string(spec.path.type))},
-      {"layers",
-       res.mesh.n_hexes() > 0 && res.source.n_faces() > 0 ? res.mesh.n_hexes() / res.source.n_faces() : 0},
+      {"layers", res.n_hexes > 0 && res.source.n_faces() > 0 ? res.n_hexes / res.source.n_faces() : 0},
       {"twist_deg", number(spec.path.twist_deg)}};
   OJson corners = OJson::array();
   for (std::size_t ci = 0; ci < res.correspondence.corners.size(); ++ci) {
@@ -488,8 +487,8 @@ std::string sweep_report_json(const SweepSpec& spec, const SweepResult& res, con
   j["layers"] = {{"method", std::string(to_string(res.layers_method))},
                  {"tried", std::move(tried)},
                  {"interior", std::move(per)}};
-  j["hexes"] = {{"nodes", res.mesh.n_nodes()},
-                {"hexes", res.mesh.n_hexes()},
+  j["hexes"] = {{"nodes", res.n_nodes},
+                {"hexes", res.n_hexes},
                 {"checked", res.hexes.done},
                 {"inverted", res.hexes.n_inverted},
                 {"min_scaled_jacobian", number(res.hexes.min_scaled_jacobian)},

@@ -14,6 +14,7 @@
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace rigidsweep::io_detail {
@@ -152,5 +153,21 @@ struct HexBlock {
 std::vector<HexBlock> hex_blocks(const HexMesh& m);
 /// True when the mesh is one unnamed block: the writers then write the one volume of old.
 bool single_unnamed_block(const HexMesh& m);
+
+// ---- the streamed writer's fixed parts (hex_stream_writer.cpp), made by the in-memory writers' code
+/// write_msh_hex()'s binary 4.1 $MeshFormat, $PhysicalNames and $Entities for one unnamed block
+/// with these face groups (its length does not depend on the box).
+std::string msh41_binary_prelude(const std::vector<std::string>& surfaces, const std::string& volume_name,
+                                 const Vec3& lo, const Vec3& hi);
+/// A name as write_msh_hex() quotes it.
+std::string msh_quoted_name(std::string_view s);
+/// write_vtu_hex()'s XML (appended raw, uncompressed) up to the '_' that starts the appended data:
+/// the cell arrays (name, VTU type) then face_group, Points, connectivity (`connectivity` Int64
+/// entries), offsets, types; each array in the data is a UInt64 byte count then its bytes, in
+/// that order.
+std::string vtu_appended_head(std::uint64_t np, std::uint64_t nc, const std::vector<std::string>& group_names,
+                              const std::vector<std::pair<std::string, std::string>>& cell_arrays,
+                              std::uint64_t connectivity);
+std::string vtu_appended_tail();
 
 }  // namespace rigidsweep::io_detail

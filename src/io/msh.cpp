@@ -14,6 +14,7 @@
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
 #include <set>
+#include <sstream>
 #include <tuple>
 #include <unordered_map>
 
@@ -1395,6 +1396,33 @@ void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   }
   w.flush();
   file.commit();
+}
+
+std::string msh41_binary_prelude(const std::vector<std::string>& surfaces, const std::string& volume_name,
+                                 const Vec3& lo, const Vec3& hi) {
+  // write_msh_hex's first three sections for one unnamed block: surface g is entity and physical
+  // g + 1, the volume entity 1 with physical k + 1.
+  std::ostringstream os(std::ios::binary);
+  MeshWriteOptions o;
+  o.binary = true;
+  {
+    MshWriter w(os, o);
+    w.header();
+    const int k = static_cast<int>(surfaces.size());
+    std::vector<std::tuple<int, int, std::string>> names;
+    for (int g = 0; g < k; ++g) names.emplace_back(2, g + 1, surfaces[static_cast<std::size_t>(g)]);
+    names.emplace_back(3, k + 1, volume_name.empty() ? "volume" : volume_name);
+    w.physical_names(names);
+    std::vector<std::pair<int, int>> surf, vol{{1, k + 1}};
+    for (int g = 0; g < k; ++g) surf.emplace_back(g + 1, g + 1);
+    w.entities(surf, vol, lo, hi);
+    w.flush();
+  }
+  return os.str();
+}
+
+std::string msh_quoted_name(std::string_view s) {
+  return msh_name(s);
 }
 
 }  // namespace rigidsweep::io_detail

@@ -10,6 +10,7 @@
 #include <optional>
 #include <rigidsweep/io/atomic_file.hpp>
 #include <set>
+#include <sstream>
 
 #include "cursor.hpp"
 #include "formats.hpp"
@@ -1243,9 +1244,17 @@ public:
       out_.text(data);
       out_.print("\n{}</DataArray>\n", indent);
     } else {
-      out_.print("{}<DataArray {} format=\"appended\" offset=\"{}\"/>\n", indent, attrs, appended_.size());
+      out_.print("{}<DataArray {} format=\"appended\" offset=\"{}\"/>\n", indent, attrs,
+                 reserved_ + appended_.size());
       appended_ += data;
     }
+  }
+  /// An appended raw, uncompressed DataArray of `bytes` data bytes written later by the caller
+  /// (the streamed writer): only its XML element, and its place in the appended data.
+  void reserve(std::string_view indent, const std::string& attrs, std::uint64_t bytes) {
+    out_.print("{}<DataArray {} format=\"appended\" offset=\"{}\"/>\n", indent, attrs,
+               reserved_ + appended_.size());
+    reserved_ += 8 + bytes;
   }
   /// The appended data, if any, after </UnstructuredGrid>.
   void finish() {
@@ -1260,6 +1269,7 @@ private:
   VtuEncoding enc_;
   bool zlib_;
   std::string appended_;
+  std::uint64_t reserved_ = 0;
 };
 
 template <class T>
@@ -1631,6 +1641,46 @@ void write_vtu_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   vtu_end(sink);
   out.flush();
   file.commit();
+}
+
+std::string vtu_appended_head(std::uint64_t np, std::uint64_t nc, const std::vector<std::string>& group_names,
+                              const std::vector<std::pair<std::string, std::string>>& cell_arrays,
+                              std::uint64_t connectivity) {
+  // write_vtu_hex's XML, element for element, with every array reserved instead of encoded.
+  std::ostringstream os(std::ios::binary);
+  {
+    MeshWriteOptions o;
+    o.vtu_encoding = VtuEncoding::appended;
+    Out out(os, o.precision);
+    VtuSink sink(out, o);
+    std::vector<VtuNames> field_data;
+    if (!group_names.empty()) field_data.push_back({"face_group_names", &group_names});
+    vtu_begin(sink, np, nc, field_data);
+    const auto size_of = [](const std::string& type) -> std::uint64_t {
+      return type == "Float64" || type == "Int64" ? 8 : (type == "Int32" ? 4 : 1);
+    };
+    out.text("      <CellData>\n");
+    for (const auto& [name, type] : cell_arrays)
+      sink.reserve("        ", fmt::format("type=\"{}\" Name=\"{}\"", type, xml_escape(name)),
+                   nc * size_of(type));
+    if (!group_names.empty()) sink.reserve("        ", "type=\"Int32\" Name=\"face_group\"", nc * 4);
+    out.text("      </CellData>\n");
+    out.text("      <Points>\n");
+    sink.reserve("        ", "type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", np * 24);
+    out.text("      </Points>\n      <Cells>\n");
+    sink.reserve("        ", "type=\"Int64\" Name=\"connectivity\"", connectivity * 8);
+    sink.reserve("        ", "type=\"Int64\" Name=\"offsets\"", nc * 8);
+    sink.reserve("        ", "type=\"UInt8\" Name=\"types\"", nc);
+    out.text("      </Cells>\n");
+    out.text("    </Piece>\n  </UnstructuredGrid>\n");
+    out.text("  <AppendedData encoding=\"raw\">\n   _");
+    out.flush();
+  }
+  return os.str();
+}
+
+std::string vtu_appended_tail() {
+  return "\n  </AppendedData>\n</VTKFile>\n";
 }
 
 }  // namespace rigidsweep::io_detail

@@ -220,4 +220,36 @@ QualityReport hex_quality_report(const HexMesh& mesh, const QualityOptions& opti
   return r;
 }
 
+struct HexQualityStream::Impl {
+  QualityOptions options;  // before the builder, which keeps a reference to it
+  detail::ReportBuilder builder;
+  bool layered;
+  Impl(std::size_t n, bool l, const QualityOptions& o) : options(o), builder(options, n, l), layered(l) {}
+};
+
+HexQualityStream::HexQualityStream(std::size_t n_hexes, bool layered, const QualityOptions& options)
+    : impl_(std::make_unique<Impl>(n_hexes, layered, options)) {}
+HexQualityStream::~HexQualityStream() = default;
+HexQualityStream::HexQualityStream(HexQualityStream&&) noexcept = default;
+HexQualityStream& HexQualityStream::operator=(HexQualityStream&&) noexcept = default;
+
+ElementMetrics HexQualityStream::add(std::span<const Vec3, 8> p, Index layer) {
+  const auto a = hex_frames(p);
+  const auto sj = samples_of(a);
+  const ElementMetrics m = metrics_of(a, sj, p);
+  // The centroid as hex_quality_report() sums it: node by node, then / 8.
+  impl_->builder.add(ElementType::hex, m, argmin9(sj), impl_->layered ? layer : -1, [&p] {
+    Vec3 c = Vec3::Zero();
+    for (const Vec3& x : p) c += x;
+    return Vec3(c / 8.0);
+  });
+  return m;
+}
+
+QualityReport HexQualityStream::finish() {
+  return std::move(impl_->builder)
+      .finish([](Index) { return Vec3(Vec3::Zero()); },
+              [](Index h) { return static_cast<std::int64_t>(h) + 1; });
+}
+
 }  // namespace rigidsweep

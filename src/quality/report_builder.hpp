@@ -9,6 +9,7 @@
 #include <map>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/quality/report.hpp>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -42,8 +43,11 @@ public:
     heap_.reserve(std::min(static_cast<std::size_t>(options.worst_count), n_elements) + 1);
   }
 
-  /// Adds the next element (ids are assigned 0, 1, 2, ... in call order).
-  void add(ElementType type, const ElementMetrics& m, int sample, Index layer) {
+  /// Adds the next element (ids are assigned 0, 1, 2, ... in call order). `centroid()`, if given,
+  /// is asked when the element joins the worst ones (a streamed mesh keeps no nodes for finish()).
+  template <class CentroidFn = std::nullptr_t>
+  void add(ElementType type, const ElementMetrics& m, int sample, Index layer,
+           CentroidFn&& centroid = nullptr) {
     const Index id = next_++;
     switch (type) {
       case ElementType::hex:
@@ -77,9 +81,13 @@ public:
     }
 
     const std::size_t k = static_cast<std::size_t>(opt_.worst_count);
-    const Candidate candidate{sj, id, sample, layer};
+    Candidate candidate{sj, id, sample, layer, Vec3::Zero(), false};
     // Keep the k smallest (value, id): a newcomer must sort before the largest one kept.
     if (k > 0 && (heap_.size() < k || worse_last(candidate, heap_.front()))) {
+      if constexpr (!std::is_same_v<std::decay_t<CentroidFn>, std::nullptr_t>) {
+        candidate.centroid = centroid();
+        candidate.has_centroid = true;
+      }
       heap_.push_back(candidate);
       std::push_heap(heap_.begin(), heap_.end(), worse_last);
       if (heap_.size() > k) {
@@ -100,7 +108,7 @@ public:
       w.id = c.id;
       w.tag = tag(c.id);
       w.layer = c.layer;
-      w.centroid = centroid(c.id);
+      w.centroid = c.has_centroid ? c.centroid : Vec3(centroid(c.id));
       w.scaled_jacobian = c.value;
       w.sample = c.sample;
       r_.worst.push_back(w);
@@ -150,6 +158,8 @@ private:
     Index id;
     int sample;
     Index layer;
+    Vec3 centroid;
+    bool has_centroid;
   };
   // Max-heap on (value, id): the top is the best of the kept candidates, dropped first.
   static bool worse_last(const Candidate& a, const Candidate& b) {

@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <rigidsweep/sweep/hex_assembly.hpp>
 #include <rigidsweep/sweep/outline.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
+#include <unordered_set>
 
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
@@ -147,17 +149,24 @@ struct Sweeper::Impl {
     return *proj;
   }
 
-  const LayerStack& get_layers() {
-    if (layers) return *layers;
-    get_proj();
-    const double t0 = now_seconds();
-    // `deform` layers repeat the projection's energy (the plain affine projection has none: paper).
+  void finish_result(SweepResult& r, LayersMethod method, const std::vector<LayersMethod>& tried,
+                     const std::vector<LayerReport>& reports, const std::string& layer_note);
+
+  // `deform` layers repeat the projection's energy (the plain affine projection has none: paper).
+  DeformOptions layer_deform_options() const {
     DeformOptions lo = spec.deform;
     lo.method = spec.projection == ProjectionMethod::arap      ? Method::arap
                 : spec.projection == ProjectionMethod::laplace ? Method::laplace
                                                                : Method::paper;
+    return lo;
+  }
+
+  const LayerStack& get_layers() {
+    if (layers) return *layers;
+    get_proj();
+    const double t0 = now_seconds();
     layers = build_layers(*source, corr->boundary_nodes, proj->boundary_positions, proj->positions, spec.path,
-                          spec.layers_method, lo, spec.untangle);
+                          spec.layers_method, layer_deform_options(), spec.untangle);
     times.layers = now_seconds() - t0;
     return *layers;
   }
@@ -277,7 +286,42 @@ HighOrderReport make_second_order(HexMesh& mesh, const SweepSpec& spec, const La
   return elevate_hex_order(mesh, spec.element, place);
 }
 
+[[noreturn]] void throw_inverted(const HexCheck& c, Index n_hexes) {
+  throw NoValidResultError(
+      fmt::format(
+          "hex assembly: {} of {} hexes are inverted although every layer is valid in its plane (worst: "
+          "hex {} in layer {}, centroid ({:.4g}, {:.4g}, {:.4g}), scaled Jacobian {:.3g}); the path "
+          "bends "
+          "or twists too much between layers: use more layers, a smaller twist, or a guide with a larger "
+          "bend radius",
+          c.n_inverted, n_hexes, c.worst_hex, c.worst_layer, c.worst_centroid.x(), c.worst_centroid.y(),
+          c.worst_centroid.z(), c.min_scaled_jacobian),
+      c.worst_hex);
+}
+
 }  // namespace
+
+// What run() and the streamed run() report alike, once the hexes are made and checked.
+void Sweeper::Impl::finish_result(SweepResult& r, LayersMethod method, const std::vector<LayersMethod>& tried,
+                                  const std::vector<LayerReport>& reports, const std::string& layer_note) {
+  Impl& s = *this;
+  fill_ceiling(*s.source, *s.topo, *s.corr, s.proj->positions, r);
+  r.source = *s.source;
+  r.correspondence = *s.corr;
+  r.projection = s.proj->report;
+  r.layers_method = method;
+  r.layers_tried = tried;
+  r.layers = reports;
+  r.notes.insert(r.notes.begin(), s.notes.begin(), s.notes.end());
+  for (const auto& n : s.corr->notes) r.notes.push_back(n);
+  if (!layer_note.empty()) r.notes.push_back(layer_note);
+  if (s.spec.path.type == PathType::revolve && std::abs(s.spec.path.angle_deg) == 360.0)
+    r.notes.push_back(
+        "a full 360° revolution: the end face coincides with the start face but its nodes are not merged");
+  s.times.total = s.times.meshing + s.times.correspondence + s.times.projection + s.times.layers +
+                  s.times.assembly + s.times.check;
+  r.times = s.times;
+}
 
 SweepResult Sweeper::run() {
   Impl& s = *impl_;
@@ -287,6 +331,8 @@ SweepResult Sweeper::run() {
   std::string layer_note;
   const auto frames = path_frames(s.spec.path, s.layers->t);
   r.mesh = assemble_hexes(*s.source, *s.topo, s.layers->positions, frames);
+  r.n_nodes = r.mesh.n_nodes();
+  r.n_hexes = r.mesh.n_hexes();
   s.times.assembly = now_seconds() - t0;
   if (s.options.check_hexes) {
     t0 = now_seconds();
@@ -322,17 +368,7 @@ SweepResult Sweeper::run() {
     layer_note = layer_quality_note(lq);
     s.times.check = now_seconds() - t0;
     r.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
-    if (c.n_inverted > 0)
-      throw NoValidResultError(
-          fmt::format(
-              "hex assembly: {} of {} hexes are inverted although every layer is valid in its plane (worst: "
-              "hex {} in layer {}, centroid ({:.4g}, {:.4g}, {:.4g}), scaled Jacobian {:.3g}); the path "
-              "bends "
-              "or twists too much between layers: use more layers, a smaller twist, or a guide with a larger "
-              "bend radius",
-              c.n_inverted, r.mesh.n_hexes(), c.worst_hex, c.worst_layer, c.worst_centroid.x(),
-              c.worst_centroid.y(), c.worst_centroid.z(), c.min_scaled_jacobian),
-          c.worst_hex);
+    if (c.n_inverted > 0) throw_inverted(c, r.mesh.n_hexes());
   }
   if (s.spec.element != HexElement::hex8) {
     t0 = now_seconds();
@@ -344,22 +380,193 @@ SweepResult Sweeper::run() {
                       "kept straight",
                       hex_element_name(s.spec.element), r.high_order.straightened_hexes));
   }
-  fill_ceiling(*s.source, *s.topo, *s.corr, s.proj->positions, r);
-  r.source = *s.source;
-  r.correspondence = *s.corr;
-  r.projection = s.proj->report;
-  r.layers_method = s.layers->method;
-  r.layers_tried = s.layers->tried;
-  r.layers = s.layers->reports;
-  r.notes.insert(r.notes.begin(), s.notes.begin(), s.notes.end());
-  for (const auto& n : s.corr->notes) r.notes.push_back(n);
-  if (!layer_note.empty()) r.notes.push_back(layer_note);
-  if (s.spec.path.type == PathType::revolve && std::abs(s.spec.path.angle_deg) == 360.0)
-    r.notes.push_back(
-        "a full 360° revolution: the end face coincides with the start face but its nodes are not merged");
-  s.times.total = s.times.meshing + s.times.correspondence + s.times.projection + s.times.layers +
-                  s.times.assembly + s.times.check;
-  r.times = s.times;
+  s.finish_result(r, s.layers->method, s.layers->tried, s.layers->reports, layer_note);
+  return r;
+}
+
+namespace {
+
+std::uint64_t edge_key(Index a, Index b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
+
+}  // namespace
+
+SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const QualityOptions& quality_options) {
+  Impl& s = *impl_;
+  if (s.spec.element != HexElement::hex8)
+    throw InvalidInputError(fmt::format(
+        "a streamed sweep makes linear hexes (hex8); {} places its mid nodes on the whole mesh: sweep it "
+        "without streaming",
+        hex_element_name(s.spec.element)));
+  s.get_proj();
+  SweepResult r;
+  r.streamed = true;
+  LayerStream ls(*s.source, s.corr->boundary_nodes, s.proj->boundary_positions, s.proj->positions,
+                 s.spec.path, s.spec.layers_method, s.layer_deform_options(), s.spec.untangle);
+  const PolyMesh2& src = *s.source;
+  const Index n = src.n_vertices(), m = src.n_faces(), L = ls.n_layers();
+  const std::vector<SectionFrame> frames = path_frames(s.spec.path, ls.t());
+  double t_assembly = 0.0, t_check = 0.0, t_write = 0.0;
+  double t0 = now_seconds();
+  const auto clock = [&](double& into) {
+    const double t1 = now_seconds();
+    into += t1 - t0;
+    t0 = t1;
+  };
+  // Node layer k in 3-D, as assemble_hexes() places it; the check's non-finite test comes first.
+  const auto place = [&](const std::vector<Vec2>& x, Index k, std::vector<Vec3>& out) {
+    out.resize(sz(n));
+    for (Index j = 0; j < n; ++j) out[sz(j)] = frames[sz(k)].map(x[sz(j)]);
+    for (Index j = 0; j < n; ++j)
+      if (!out[sz(j)].allFinite())
+        throw InvalidMeshError(fmt::format("Node {} has a non-finite coordinate ({}, {}, {}).", k * n + j,
+                                           out[sz(j)].x(), out[sz(j)].y(), out[sz(j)].z()),
+                               -1, static_cast<std::int64_t>(k * n + j));
+  };
+  std::vector<Vec2> x_lo = ls.next(), x_hi = ls.next();
+  clock(t_assembly);
+  std::vector<Vec3> lo, hi;
+  place(x_lo, 0, lo);
+  place(x_hi, 1, hi);
+  // Orientation, once for the whole mesh (assemble_hexes()'s test).
+  double sign = 0.0;
+  for (const Face& f : src.faces) {
+    const Vec3 &a = lo[sz(f[0])], &b = lo[sz(f[1])], &c = lo[sz(f[2])];
+    sign += (b - a).cross(c - a).dot(hi[sz(f[0])] - a);
+  }
+  const bool flip = sign < 0.0;
+  std::unordered_set<std::uint64_t> bedges;
+  for (const auto& loop : s.topo->boundary_loops)
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      bedges.insert(edge_key(loop[i], loop[(i + 1) % loop.size()]));
+  constexpr std::array<std::array<int, 2>, 4> bottom_edge{{{0, 1}, {1, 2}, {2, 3}, {3, 0}}};
+  std::vector<std::array<Index, 4>> quads(sz(m));
+  std::vector<std::pair<Index, int>> side_faces;  // (source quad, bottom edge) in assembly order
+  for (Index fi = 0; fi < m; ++fi) {
+    const Face& f = src.faces[sz(fi)];
+    quads[sz(fi)] =
+        flip ? std::array<Index, 4>{f[0], f[3], f[2], f[1]} : std::array<Index, 4>{f[0], f[1], f[2], f[3]};
+    for (int e = 0; e < 4; ++e) {
+      const auto [i, j] = bottom_edge[sz(e)];
+      if (bedges.count(edge_key(quads[sz(fi)][sz(i)], quads[sz(fi)][sz(j)]))) side_faces.emplace_back(fi, e);
+    }
+  }
+  HexStreamLayout layout;
+  layout.nodes_per_layer = n;
+  layout.hex_layers = L;
+  layout.hexes_per_layer = m;
+  layout.surfaces = {{"source", std::vector<Index>(sz(L), 0)},
+                     {"target", std::vector<Index>(sz(L), 0)},
+                     {"side", std::vector<Index>(sz(L), static_cast<Index>(side_faces.size()))}};
+  layout.surfaces[0].quads_per_layer.front() = m;
+  layout.surfaces[1].quads_per_layer.back() = m;
+  if (s.options.check_hexes) layout.cell_fields.push_back("scaled_jacobian");
+  clock(t_assembly);
+
+  std::optional<HexQualityStream> qs;
+  if (quality) qs.emplace(sz(m) * sz(L), true, quality_options);
+  HexCheck& c = r.hexes;
+  c.done = true;
+  LayerQualityAccumulator lacc;
+  bool writing = true;
+  const auto planar_min = [&](std::span<const Vec2> x) {
+    double q = 1.0;
+    for (const Face& f : src.faces) q = std::min(q, planar_scaled_jacobian(f, x));
+    return q;
+  };
+  c.source_face_min_planar_sj = planar_min(x_lo);
+  clock(t_check);
+  sink.begin(layout);
+  sink.nodes(0, lo);
+  clock(t_write);
+
+  std::vector<Hex> hexes(sz(m));
+  std::vector<double> sj(sz(m));
+  std::array<std::vector<Quad>, 3> gq;
+  std::array<std::vector<Index>, 3> go;
+  for (Index k = 0; k < L; ++k) {
+    if (k > 0) {
+      x_lo = std::move(x_hi);
+      std::swap(lo, hi);
+      x_hi = ls.next();
+      place(x_hi, k + 1, hi);
+    }
+    if (k + 1 == L) c.end_face_min_planar_sj = planar_min(x_hi);
+    const Index base = k * n, top = (k + 1) * n, first = k * m;
+    for (auto& v : gq) v.clear();
+    for (auto& v : go) v.clear();
+    for (Index fi = 0; fi < m; ++fi) {
+      const auto& q = quads[sz(fi)];
+      hexes[sz(fi)] = Hex{base + q[0], base + q[1], base + q[2], base + q[3],
+                          top + q[0],  top + q[1],  top + q[2],  top + q[3]};
+    }
+    const auto add = [&](std::size_t g, Index fi, int lf) {
+      const Hex& h = hexes[sz(fi)];
+      const auto& loc = hex_local_faces[sz(lf)];
+      gq[g].push_back(Quad{h[sz(loc[0])], h[sz(loc[1])], h[sz(loc[2])], h[sz(loc[3])]});
+      go[g].push_back(first + fi);
+    };
+    if (k == 0)
+      for (Index fi = 0; fi < m; ++fi) add(0, fi, 4);
+    if (k == L - 1)
+      for (Index fi = 0; fi < m; ++fi) add(1, fi, 5);
+    for (const auto& [fi, e] : side_faces) add(2, fi, e);
+    clock(t_assembly);
+    for (Index fi = 0; fi < m; ++fi) {
+      const Hex& h = hexes[sz(fi)];
+      std::array<Vec3, 8> p;
+      for (std::size_t i = 0; i < 8; ++i) p[i] = h[i] < top ? lo[sz(h[i] - base)] : hi[sz(h[i] - top)];
+      const double v = qs ? qs->add(p, k).scaled_jacobian : hex_scaled_jacobian(p);
+      sj[sz(fi)] = v;
+      const Index id = first + fi;
+      if (!(v > 0.0)) ++c.n_inverted;
+      if (id == 0 || v < c.min_scaled_jacobian || std::isnan(v)) {
+        c.min_scaled_jacobian = v;
+        c.worst_hex = id;
+        c.worst_centroid = Vec3::Zero();
+        for (const Vec3& x : p) c.worst_centroid += x / 8.0;
+      }
+      lacc.add(k, v, id);
+    }
+    clock(t_check);
+    // The first inverted hex ends the output; the rest is only checked, for the same message.
+    if (c.n_inverted > 0) writing = false;
+    if (writing) {
+      HexLayerBlock blk;
+      blk.layer = k;
+      blk.hexes = hexes;
+      for (std::size_t g = 0; g < 3; ++g) {
+        blk.quads.emplace_back(gq[g]);
+        blk.owner.emplace_back(go[g]);
+      }
+      if (s.options.check_hexes) blk.fields.emplace_back(sj);
+      sink.nodes(k + 1, hi);
+      sink.hexes(blk);
+      clock(t_write);
+    }
+  }
+  r.n_nodes = n * (L + 1);
+  r.n_hexes = m * L;
+  if (c.worst_hex >= 0) c.worst_layer = c.worst_hex / m;
+  const LayerHexQuality lq = lacc.finish();
+  c.per_layer_min_sj = lq.min_sj;
+  c.per_layer_mean_sj = lq.mean_sj;
+  c.interior_layers_ok = lq.interior_ok;
+  c.worst_interior_layer = lq.worst_interior_layer;
+  c.blend_skew = ls.skew();
+  const std::string layer_note = layer_quality_note(lq);
+  s.times.layers = ls.seconds();
+  s.times.assembly = t_assembly;
+  s.times.check = t_check;
+  s.times.write = t_write;
+  if (c.n_inverted > 0) throw_inverted(c, r.n_hexes);
+  sink.end();
+  clock(t_write);
+  s.times.write = t_write;
+  if (quality) *quality = qs->finish();
+  s.finish_result(r, ls.method(), ls.tried(), ls.reports(), layer_note);
   return r;
 }
 

@@ -3,6 +3,7 @@
 // scaled Jacobian, shape, skew, condition number, edge ratio and Jacobian, for one hex or a mesh.
 // Node order as VTK and Gmsh: bottom quad 0-1-2-3, top quad 4-5-6-7 above it (mesh/hex_mesh.hpp).
 #include <array>
+#include <memory>
 #include <rigidsweep/mesh/hex_mesh.hpp>
 #include <rigidsweep/quality/report.hpp>
 #include <span>
@@ -70,5 +71,24 @@ QualityReport hex_quality_report(const HexMesh& mesh, const QualityOptions& opti
 /// The same on raw arrays (e.g. one sweep stage before a HexMesh exists); `layer` may be empty.
 QualityReport hex_quality_report(std::span<const Vec3> nodes, std::span<const Hex> hexes,
                                  std::span<const Index> layer, const QualityOptions& options = {});
+
+/// hex_quality_report() one hex at a time, for a mesh that is never held whole (the streamed
+/// sweep): add the hexes in mesh order, then finish(); the report is the one hex_quality_report()
+/// gives for the same hexes and layers.
+class HexQualityStream {
+public:
+  /// \throw InvalidInputError for bad options
+  HexQualityStream(std::size_t n_hexes, bool layered, const QualityOptions& options = {});
+  ~HexQualityStream();
+  HexQualityStream(HexQualityStream&&) noexcept;
+  HexQualityStream& operator=(HexQualityStream&&) noexcept;
+  /// Adds the next hex (ids 0, 1, ... in call order) by its corners; returns its metrics.
+  ElementMetrics add(std::span<const Vec3, 8> p, Index layer = -1);
+  QualityReport finish();
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace rigidsweep

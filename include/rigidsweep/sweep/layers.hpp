@@ -1,6 +1,8 @@
 #pragma once
 // The interior layers of a sweep (docs/METHOD.md §6.3): boundary nodes from the linking sides,
 // interior nodes by linear blend, two-sided affine blend or deformation; each layer made valid.
+#include <memory>
+#include <rigidsweep/sweep/path.hpp>
 #include <rigidsweep/sweep/projection.hpp>
 #include <span>
 #include <string>
@@ -44,6 +46,43 @@ LayerStack build_layers(const PolyMesh2& source, std::span<const Index> boundary
                         const PathSpec& path, LayersMethod method, const DeformOptions& deform = {},
                         const UntangleOptions& untangle_options = {});
 
+/// build_layers() one layer at a time, for a sweep that keeps no stack (docs/SWEEP.md
+/// "Streaming"): the constructor makes the same choice of method and skew in passes that keep no
+/// layer, then next() gives layers 0, 1, .., L in order, each exactly as build_layers() would have it
+/// (untangled likewise). A blend layer costs O(n) to remake; the deform layers are solved once more,
+/// in order, by a fresh deformer (the method is then about twice as slow as in memory).
+/// `source` must outlive the stream.
+/// \throw as build_layers()
+class LayerStream {
+public:
+  LayerStream(const PolyMesh2& source, std::span<const Index> boundary,
+              std::span<const Vec2> boundary_targets, std::span<const Vec2> projected, const PathSpec& path,
+              LayersMethod method, const DeformOptions& deform = {},
+              const UntangleOptions& untangle_options = {});
+  ~LayerStream();
+  LayerStream(LayerStream&&) noexcept;
+  LayerStream& operator=(LayerStream&&) noexcept;
+
+  const std::vector<double>& t() const noexcept;  ///< t_0 = 0 .. t_L = 1
+  Index n_layers() const noexcept;                ///< L (hex layers)
+  LayersMethod method() const noexcept;
+  const std::vector<LayersMethod>& tried() const noexcept;
+  double skew() const noexcept;
+  /// The interior layers given so far (all of LayerStack::reports after the last).
+  const std::vector<LayerReport>& reports() const noexcept;
+  double seconds() const noexcept;  ///< the choice and the layers given so far
+  /// The next layer's 2-D positions (layer 0 first). \throw NoValidResultError as build_layers();
+  ///   InvalidInputError past layer L
+  std::vector<Vec2> next();
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  friend LayerStack build_layers(const PolyMesh2&, std::span<const Index>, std::span<const Vec2>,
+                                 std::span<const Vec2>, const PathSpec&, LayersMethod, const DeformOptions&,
+                                 const UntangleOptions&);
+};
+
 /// Hex quality layer by layer, and the rule that the interior layers keep the end layers' quality.
 struct LayerHexQuality {
   std::vector<double> min_sj;       ///< per hex layer 0 .. L-1: the minimum scaled Jacobian
@@ -64,6 +103,20 @@ struct LayerHexQuality {
 LayerHexQuality layer_hex_quality(std::span<const double> sj, std::span<const Index> layer,
                                   std::span<const Index> block = {}, Index which = 0,
                                   double tolerance = 0.02);
+
+/// layer_hex_quality() one hex at a time (for hexes that are never held together).
+class LayerQualityAccumulator {
+public:
+  /// Hex `id` (what LayerHexQuality::worst_hex reports) of `layer` has scaled Jacobian `sj`.
+  /// \throw InvalidInputError for a negative layer
+  void add(Index layer, double sj, Index id);
+  LayerHexQuality finish(double tolerance = 0.02) const;
+
+private:
+  std::vector<double> min_, sum_;
+  std::vector<Index> worst_;
+  std::vector<std::size_t> count_;
+};
 
 /// The report's words for a rule that does not hold ("interior layer k has min SJ ..."), empty if
 /// it holds.

@@ -5,7 +5,9 @@
 #include <functional>
 #include <memory>
 #include <rigidsweep/mesh/hex_mesh.hpp>
+#include <rigidsweep/mesh/hex_stream.hpp>
 #include <rigidsweep/mesh/topology.hpp>
+#include <rigidsweep/quality/report.hpp>
 #include <rigidsweep/sweep/correspondence.hpp>
 #include <rigidsweep/sweep/layers.hpp>
 #include <rigidsweep/sweep/path.hpp>
@@ -35,6 +37,7 @@ struct SweepTimes {
   double assembly = 0.0;
   double check = 0.0;
   double total = 0.0;
+  double write = 0.0;  ///< streamed: the time spent in the sink (not in `total`)
 };
 
 /// The 3-D check of the assembled hexes (Verdict's scaled Jacobian, 9 samples).
@@ -76,7 +79,11 @@ struct QualityCeiling {
 };
 
 struct SweepResult {
+  /// The hexes; empty when streamed (run(HexLayerSink&)), which gave them to the sink instead.
   HexMesh mesh;
+  Index n_nodes = 0;  ///< of the mesh made (streamed or not)
+  Index n_hexes = 0;
+  bool streamed = false;
   /// Second-order elements (SweepSpec::element hex20 / hex27): how their mid nodes were placed.
   HighOrderReport high_order;
   PolyMesh2 source;  ///< the source face as swept (validated, CCW)
@@ -117,6 +124,17 @@ public:
   /// Assembles (and, with check_hexes, checks) the hex mesh. \throw NoValidResultError naming the
   ///   hex, its layer and centroid when a hex is inverted
   SweepResult run();
+  /// The streamed sweep (docs/SWEEP.md "Streaming"): the layers are made one at a time
+  /// (LayerStream) and each hex layer goes to `sink` as soon as it is made and checked, so memory
+  /// holds the source face and a few layers, not the mesh. The hexes, groups and cell arrays are
+  /// those run() makes, and so is the result (with an empty `mesh`); `quality`, if given, gets
+  /// hex_quality_report() of the mesh. An inverted hex stops the output at once (sink.end() is not
+  /// called: a writer then leaves no file) and, once the rest is checked, throws as run() does.
+  /// Linear hexes only; the hexes are always checked (check_hexes only says whether their scaled
+  /// Jacobians go to the sink as the cell field "scaled_jacobian").
+  /// \throw InvalidInputError for a second-order element; as run(); whatever the sink throws
+  SweepResult run(HexLayerSink& sink, QualityReport* quality = nullptr,
+                  const QualityOptions& quality_options = {});
 
 private:
   struct Impl;

@@ -1,0 +1,430 @@
+// Streamed hex output: every byte of the file has a place known from the layout, so a layer's nodes,
+// hexes, face quads and cell values are written straight to their offsets (pwrite) and nothing of
+// the mesh is kept. The fixed parts (MSH's prelude, VTU's XML) come from the in-memory writers' own
+// code (formats.hpp), so the file is byte for byte what write_hex_mesh() writes (tests/sweep/stream).
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/io/hex_stream_writer.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "formats.hpp"
+
+namespace rigidsweep {
+
+namespace fs = std::filesystem;
+using io_detail::msh41_binary_prelude;
+
+namespace {
+
+template <class T>
+void put(std::string& b, T v) {
+  const char* p = reinterpret_cast<const char*>(&v);
+  b.append(p, sizeof(T));
+}
+
+constexpr std::uint64_t kChunk = std::uint64_t{1} << 16;  // entries per write of the fixed arrays
+
+}  // namespace
+
+std::string hex_stream_refusal(const fs::path& path, const MeshWriteOptions& o) {
+  const MeshFormat f = format_from_path(path);
+  if (f == MeshFormat::msh) {
+    if (o.msh_version != 41 || !o.binary)
+      return "streamed .msh output is binary MSH 4.1 (not ASCII, not MSH 2.2): its sizes are known before "
+             "the first layer";
+    return {};
+  }
+  if (f == MeshFormat::vtu) {
+    if (o.vtu_encoding != VtuEncoding::appended || o.compress)
+      return "streamed .vtu output is raw appended data, uncompressed (--vtu-encoding appended, no "
+             "--compress): its offsets are known before the first layer";
+    return {};
+  }
+  return fmt::format(
+      "'{}': streamed output is .msh (binary MSH 4.1) or .vtu (appended raw data); {} is written from the "
+      "whole mesh (drop --stream)",
+      path.string(), f == MeshFormat::exo ? "Exodus II" : "this format");
+}
+
+struct HexStreamWriter::Impl {
+  fs::path target;
+  MeshWriteOptions opt;
+  bool msh = true;
+  std::unique_ptr<AtomicFile> file;
+  int fd = -1;
+  HexStreamLayout lay;
+  bool begun = false, ended = false;
+  Index next_nodes = 0, next_hexes = 0;
+  std::uint64_t n = 0, m = 0, L = 0, N = 0, nh = 0, nq = 0, nc = 0, size = 0;
+  std::vector<std::uint64_t> gstart, gdone;  // per group: first quad index among the quads, written
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+  bool boxed = false;
+  // MSH
+  std::uint64_t prelude = 0, node_coords = 0, elem_hexes = 0;
+  std::vector<std::uint64_t> elem_group;    // per group: its first record
+  std::vector<std::uint64_t> data_records;  // per cell array: its first record
+  // VTU
+  std::vector<std::uint64_t> vtu_cell;  // per cell array (layer, fields..., face_group): first value
+  std::uint64_t vtu_points = 0, vtu_conn = 0;
+
+  ~Impl() {
+    if (fd >= 0) ::close(fd);
+  }
+
+  void write_at(std::uint64_t off, std::string_view b) {
+    std::size_t done = 0;
+    while (done < b.size()) {
+      const ssize_t w = ::pwrite(fd, b.data() + done, b.size() - done, static_cast<off_t>(off + done));
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        throw IoError(fmt::format("error while writing '{}': {}", target.string(), std::strerror(errno)));
+      }
+      done += static_cast<std::size_t>(w);
+    }
+  }
+
+  /// `fill(b, i)` appends entry i's bytes; entries first..last, written from `off` in chunks.
+  template <class Fill>
+  void write_run(std::uint64_t off, std::uint64_t count, std::uint64_t entry_bytes, Fill fill) {
+    std::string b;
+    for (std::uint64_t i = 0; i < count;) {
+      const std::uint64_t e = std::min(count, i + kChunk);
+      b.clear();
+      for (std::uint64_t j = i; j < e; ++j) fill(b, j);
+      write_at(off + i * entry_bytes, b);
+      i = e;
+    }
+  }
+
+  std::vector<std::string> array_names() const {
+    std::vector<std::string> a{"layer"};
+    for (const std::string& f : lay.cell_fields) a.push_back(f);
+    return a;
+  }
+
+  void begin_msh() {
+    const std::vector<std::string> names = [&] {
+      std::vector<std::string> v;
+      for (const auto& g : lay.surfaces) v.push_back(g.name);
+      return v;
+    }();
+    prelude = msh41_binary_prelude(names, lay.volume_name, Vec3::Zero(), Vec3::Zero()).size();
+    std::uint64_t at = prelude;
+    std::string b = "$Nodes\n";
+    for (std::uint64_t v : {std::uint64_t{1}, N, std::uint64_t{1}, N}) put(b, v);
+    put(b, std::int32_t{3});
+    put(b, std::int32_t{1});
+    put(b, std::int32_t{0});
+    put(b, N);
+    write_at(at, b);
+    at += b.size();
+    write_run(at, N, 8, [](std::string& s, std::uint64_t i) { put(s, i + 1); });
+    node_coords = at + 8 * N;
+    at = node_coords + 24 * N;
+    b = "\n$EndNodes\n$Elements\n";
+    const std::uint64_t total = nh + nq;
+    for (std::uint64_t v : {1 + lay.surfaces.size(), total, std::uint64_t{total > 0 ? 1u : 0u}, total})
+      put(b, v);
+    put(b, std::int32_t{3});
+    put(b, std::int32_t{1});
+    put(b, std::int32_t{5});
+    put(b, nh);
+    write_at(at, b);
+    at += b.size();
+    elem_hexes = at;
+    at += nh * 72;
+    for (std::size_t g = 0; g < lay.surfaces.size(); ++g) {
+      const std::uint64_t q = gcount(g);
+      b.clear();
+      put(b, std::int32_t{2});
+      put(b, static_cast<std::int32_t>(g + 1));
+      put(b, std::int32_t{3});
+      put(b, q);
+      write_at(at, b);
+      at += b.size();
+      elem_group.push_back(at);
+      at += q * 40;
+    }
+    b = "\n$EndElements\n";
+    write_at(at, b);
+    at += b.size();
+    for (const std::string& name : array_names()) {
+      b = fmt::format("$ElementData\n1\n\"{}\"\n1\n0\n3\n0\n1\n{}\n", io_detail::msh_quoted_name(name), nc);
+      write_at(at, b);
+      at += b.size();
+      data_records.push_back(at);
+      at += nc * 12;
+      b = "\n$EndElementData\n";
+      write_at(at, b);
+      at += b.size();
+    }
+    size = at;
+  }
+
+  void begin_vtu() {
+    std::vector<std::string> groups;
+    for (const auto& g : lay.surfaces) {
+      if (g.name.find('\0') != std::string::npos)
+        throw InvalidMeshError(fmt::format("face group name '{}' holds a NUL character", g.name));
+      groups.push_back(g.name);
+    }
+    std::vector<std::pair<std::string, std::string>> arrays{{"layer", "Int32"}};
+    for (const std::string& f : lay.cell_fields) arrays.emplace_back(f, "Float64");
+    const std::uint64_t conn = nh * 8 + nq * 4;
+    const std::string head = io_detail::vtu_appended_head(N, nc, groups, arrays, conn);
+    write_at(0, head);
+    std::uint64_t at = head.size();
+    const auto array = [&](std::uint64_t bytes) {
+      std::string b;
+      put(b, bytes);
+      write_at(at, b);
+      const std::uint64_t first = at + 8;
+      at = first + bytes;
+      return first;
+    };
+    for (const auto& [name, type] : arrays) vtu_cell.push_back(array(nc * (type == "Int32" ? 4 : 8)));
+    if (!groups.empty()) {
+      const std::uint64_t fg = array(nc * 4);
+      write_run(fg, nc, 4, [&](std::string& s, std::uint64_t c) { put(s, group_of_cell(c)); });
+    }
+    vtu_points = array(N * 24);
+    vtu_conn = array(conn * 8);
+    const std::uint64_t offsets = array(nc * 8);
+    write_run(offsets, nc, 8, [&](std::string& s, std::uint64_t c) {
+      put(s, static_cast<std::int64_t>(c < nh ? (c + 1) * 8 : nh * 8 + (c - nh + 1) * 4));
+    });
+    const std::uint64_t types = array(nc);
+    write_run(types, nc, 1,
+              [&](std::string& s, std::uint64_t c) { put(s, static_cast<std::uint8_t>(c < nh ? 12 : 9)); });
+    const std::string tail = io_detail::vtu_appended_tail();
+    write_at(at, tail);
+    size = at + tail.size();
+  }
+
+  std::uint64_t gcount(std::size_t g) const {
+    std::uint64_t q = 0;
+    for (Index c : lay.surfaces[g].quads_per_layer) q += static_cast<std::uint64_t>(c);
+    return q;
+  }
+
+  std::int32_t group_of_cell(std::uint64_t c) const {
+    if (c < nh) return -1;
+    const std::uint64_t q = c - nh;
+    for (std::size_t g = gstart.size(); g-- > 0;)
+      if (q >= gstart[g]) return static_cast<std::int32_t>(g);
+    return -1;
+  }
+};
+
+HexStreamWriter::HexStreamWriter(fs::path path, const MeshWriteOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  io_detail::check_options(options);
+  const std::string why = hex_stream_refusal(path, options);
+  if (!why.empty()) throw InvalidInputError(why);
+  impl_->msh = format_from_path(path) == MeshFormat::msh;
+  impl_->target = std::move(path);
+  impl_->opt = options;
+  impl_->file = std::make_unique<AtomicFile>(impl_->target, true);
+  impl_->fd = ::open(impl_->file->temporary_path().c_str(), O_WRONLY);
+  if (impl_->fd < 0)
+    throw IoError(fmt::format("cannot write '{}': {}", impl_->target.string(), std::strerror(errno)));
+}
+
+HexStreamWriter::~HexStreamWriter() = default;
+
+std::uint64_t HexStreamWriter::size() const noexcept {
+  return impl_->size;
+}
+
+void HexStreamWriter::begin(const HexStreamLayout& layout) {
+  Impl& s = *impl_;
+  if (s.begun) throw InvalidInputError("streamed mesh: begin() called twice");
+  if (layout.nodes_per_layer <= 0 || layout.hex_layers <= 0 || layout.hexes_per_layer <= 0)
+    throw InvalidInputError(fmt::format("streamed mesh: {} nodes per layer, {} layers, {} hexes per layer",
+                                        layout.nodes_per_layer, layout.hex_layers, layout.hexes_per_layer));
+  for (const auto& g : layout.surfaces)
+    if (g.quads_per_layer.size() != static_cast<std::size_t>(layout.hex_layers))
+      throw InvalidInputError(
+          fmt::format("streamed mesh: face group '{}' gives {} layer counts for {} layers", g.name,
+                      g.quads_per_layer.size(), layout.hex_layers));
+  std::vector<std::string> seen{"layer"};
+  for (const std::string& f : layout.cell_fields) {
+    if (f.empty()) throw InvalidInputError("a cell field has an empty name");
+    if (std::find(seen.begin(), seen.end(), f) != seen.end() || (f == "face_group" && !s.msh))
+      throw InvalidInputError(fmt::format("two cell arrays are named '{}'", f));
+    seen.push_back(f);
+  }
+  s.lay = layout;
+  s.n = static_cast<std::uint64_t>(layout.nodes_per_layer);
+  s.m = static_cast<std::uint64_t>(layout.hexes_per_layer);
+  s.L = static_cast<std::uint64_t>(layout.hex_layers);
+  s.N = static_cast<std::uint64_t>(layout.n_nodes());
+  s.nh = static_cast<std::uint64_t>(layout.n_hexes());
+  s.nq = static_cast<std::uint64_t>(layout.n_quads());
+  s.nc = s.nh + s.nq;
+  if (s.msh && s.nc > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
+    throw InvalidInputError(
+        fmt::format("tag {} does not fit the 32-bit integers of binary MSH element data", s.nc));
+  std::uint64_t q = 0;
+  for (std::size_t g = 0; g < layout.surfaces.size(); ++g) {
+    s.gstart.push_back(q);
+    q += s.gcount(g);
+  }
+  s.gdone.assign(layout.surfaces.size(), 0);
+  if (s.msh)
+    s.begin_msh();
+  else
+    s.begin_vtu();
+  s.begun = true;
+}
+
+void HexStreamWriter::nodes(Index node_layer, std::span<const Vec3> x) {
+  Impl& s = *impl_;
+  if (!s.begun || s.ended || node_layer != s.next_nodes || node_layer > s.lay.hex_layers || x.size() != s.n)
+    throw InvalidInputError(
+        fmt::format("streamed mesh: node layer {} ({} nodes) out of order or size", node_layer, x.size()));
+  const std::uint64_t first = static_cast<std::uint64_t>(node_layer) * s.n;
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    if (!x[j].allFinite())
+      throw InvalidMeshError(fmt::format("node {} has a non-finite coordinate ({}, {}, {})", first + j,
+                                         x[j].x(), x[j].y(), x[j].z()),
+                             -1, static_cast<std::int64_t>(first + j));
+    if (!s.boxed) {
+      s.lo = s.hi = x[j];
+      s.boxed = true;
+    }
+    s.lo = s.lo.cwiseMin(x[j]);
+    s.hi = s.hi.cwiseMax(x[j]);
+  }
+  const std::uint64_t off = s.msh ? s.node_coords : s.vtu_points;
+  s.write_run(off + first * 24, x.size(), 24, [&](std::string& b, std::uint64_t j) {
+    for (int k = 0; k < 3; ++k) put(b, double{x[j][k]});
+  });
+  ++s.next_nodes;
+}
+
+void HexStreamWriter::hexes(const HexLayerBlock& blk) {
+  Impl& s = *impl_;
+  const std::size_t ng = s.lay.surfaces.size(), nf = s.lay.cell_fields.size();
+  if (!s.begun || s.ended || blk.layer != s.next_hexes || blk.layer >= s.lay.hex_layers ||
+      s.next_nodes != blk.layer + 2 || blk.hexes.size() != s.m || blk.quads.size() != ng ||
+      blk.owner.size() != ng || blk.fields.size() != nf)
+    throw InvalidInputError(
+        fmt::format("streamed mesh: hex layer {} out of order or of the wrong shape", blk.layer));
+  const std::uint64_t k = static_cast<std::uint64_t>(blk.layer), first = k * s.m;
+  for (std::size_t f = 0; f < nf; ++f)
+    if (blk.fields[f].size() != s.m)
+      throw InvalidInputError(fmt::format("streamed mesh: cell field '{}' has {} values for {} hexes",
+                                          s.lay.cell_fields[f], blk.fields[f].size(), s.m));
+  for (std::size_t g = 0; g < ng; ++g) {
+    const auto want = static_cast<std::size_t>(s.lay.surfaces[g].quads_per_layer[k]);
+    if (blk.quads[g].size() != want || blk.owner[g].size() != want)
+      throw InvalidInputError(fmt::format("streamed mesh: face group '{}' has {} quads in layer {}, not {}",
+                                          s.lay.surfaces[g].name, blk.quads[g].size(), k, want));
+    for (Index o : blk.owner[g])
+      if (o < static_cast<Index>(first) || o >= static_cast<Index>(first + s.m))
+        throw InvalidInputError(fmt::format(
+            "streamed mesh: a quad of face group '{}' in layer {} bounds hex {}, not one of this layer",
+            s.lay.surfaces[g].name, k, o));
+  }
+  for (const Hex& h : blk.hexes)
+    for (Index v : h)
+      if (v < 0 || static_cast<std::uint64_t>(v) >= s.N)
+        throw InvalidMeshError(
+            fmt::format("hex of layer {} refers to node {}, but the mesh has {} nodes", k, v, s.N));
+  // The value of cell array a (0: layer, then the fields) at hex c of this layer.
+  const auto value = [&](std::size_t a, std::size_t c) {
+    return a == 0 ? static_cast<double>(k) : blk.fields[a - 1][c];
+  };
+  const std::size_t na = 1 + nf;
+  if (s.msh) {
+    s.write_run(s.elem_hexes + first * 72, s.m, 72, [&](std::string& b, std::uint64_t c) {
+      put(b, first + c + 1);
+      for (Index v : blk.hexes[c]) put(b, static_cast<std::uint64_t>(v) + 1);
+    });
+    for (std::size_t a = 0; a < na; ++a)
+      s.write_run(s.data_records[a] + first * 12, s.m, 12, [&](std::string& b, std::uint64_t c) {
+        put(b, static_cast<std::int32_t>(first + c + 1));
+        put(b, value(a, c));
+      });
+    for (std::size_t g = 0; g < ng; ++g) {
+      const std::uint64_t q0 = s.gstart[g] + s.gdone[g];
+      s.write_run(s.elem_group[g] + s.gdone[g] * 40, blk.quads[g].size(), 40,
+                  [&](std::string& b, std::uint64_t i) {
+                    put(b, s.nh + q0 + i + 1);
+                    for (Index v : blk.quads[g][i]) put(b, static_cast<std::uint64_t>(v) + 1);
+                  });
+      for (std::size_t a = 0; a < na; ++a)
+        s.write_run(
+            s.data_records[a] + (s.nh + q0) * 12, blk.quads[g].size(), 12,
+            [&](std::string& b, std::uint64_t i) {
+              put(b, static_cast<std::int32_t>(s.nh + q0 + i + 1));
+              put(b, value(a, static_cast<std::size_t>(static_cast<std::uint64_t>(blk.owner[g][i]) - first)));
+            });
+      s.gdone[g] += blk.quads[g].size();
+    }
+  } else {
+    const auto put_value = [&](std::string& b, std::size_t a, std::size_t c) {
+      if (a == 0)
+        put(b, static_cast<std::int32_t>(k));
+      else
+        put(b, blk.fields[a - 1][c]);
+    };
+    const auto bytes = [&](std::size_t a) -> std::uint64_t { return a == 0 ? 4 : 8; };
+    s.write_run(s.vtu_conn + first * 64, s.m, 64, [&](std::string& b, std::uint64_t c) {
+      for (Index v : blk.hexes[c]) put(b, static_cast<std::int64_t>(v));
+    });
+    for (std::size_t a = 0; a < na; ++a)
+      s.write_run(s.vtu_cell[a] + first * bytes(a), s.m, bytes(a),
+                  [&](std::string& b, std::uint64_t c) { put_value(b, a, c); });
+    for (std::size_t g = 0; g < ng; ++g) {
+      const std::uint64_t q0 = s.gstart[g] + s.gdone[g];
+      s.write_run(s.vtu_conn + s.nh * 64 + q0 * 32, blk.quads[g].size(), 32,
+                  [&](std::string& b, std::uint64_t i) {
+                    for (Index v : blk.quads[g][i]) put(b, static_cast<std::int64_t>(v));
+                  });
+      for (std::size_t a = 0; a < na; ++a)
+        s.write_run(
+            s.vtu_cell[a] + (s.nh + q0) * bytes(a), blk.quads[g].size(), bytes(a),
+            [&](std::string& b, std::uint64_t i) {
+              put_value(b, a, static_cast<std::size_t>(static_cast<std::uint64_t>(blk.owner[g][i]) - first));
+            });
+      s.gdone[g] += blk.quads[g].size();
+    }
+  }
+  ++s.next_hexes;
+}
+
+void HexStreamWriter::end() {
+  Impl& s = *impl_;
+  if (!s.begun || s.ended || s.next_hexes != s.lay.hex_layers)
+    throw InvalidInputError(
+        fmt::format("streamed mesh: end() after {} of {} hex layers", s.next_hexes, s.lay.hex_layers));
+  if (s.msh) {
+    std::vector<std::string> names;
+    for (const auto& g : s.lay.surfaces) names.push_back(g.name);
+    const std::string p = msh41_binary_prelude(names, s.lay.volume_name, s.lo, s.hi);
+    if (p.size() != s.prelude) throw IoError("streamed MSH: the header changed length");  // cannot happen
+    s.write_at(0, p);
+  }
+  if (::ftruncate(s.fd, static_cast<off_t>(s.size)) != 0 || ::close(s.fd) != 0) {
+    s.fd = -1;
+    throw IoError(fmt::format("error while writing '{}': {}", s.target.string(), std::strerror(errno)));
+  }
+  s.fd = -1;
+  s.file->commit();
+  s.ended = true;
+}
+
+}  // namespace rigidsweep
