@@ -497,11 +497,12 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   stage([&] { sweeper.source(); });
   stage([&] { sweeper.correspondence(); });
   stage([&] { sweeper.projection(); });
-  stage([&] { sweeper.layers(); });
   if (a.stream) {
+    // No sweeper.layers() here: that is the whole stack, which the stream never holds.
     run_streamed(a, spec, sweeper, stage, read_seconds, stream_write_options(a, format));
     return;
   }
+  stage([&] { sweeper.layers(); });
   SweepResult result;
   stage([&] { result = sweeper.run(); });
   const auto [quality, write_seconds] = check_and_write(

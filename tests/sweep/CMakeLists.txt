@@ -36,3 +36,20 @@ if(TARGET rigidsweep_cli)
     set_tests_properties(sweep.second_order.${c} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
   endforeach()
 endif()
+
+# The streamed sweep (issue 18, docs/SWEEP.md "Streaming"): binaries of their own, since they need
+# the writers (io) and the spec reader (config) beside the sweep. stream_memory is the 20M-hex run
+# through the CLI, labelled `heavy` (the asan preset skips that label).
+if(TARGET rigidsweep_cli)
+  foreach(t IN ITEMS stream stream_memory)
+    add_executable(test_sweep_${t} ${CMAKE_CURRENT_SOURCE_DIR}/stream/${t}_test.cpp)
+    target_link_libraries(test_sweep_${t} PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt
+                                                  GTest::gtest_main)
+    target_compile_definitions(test_sweep_${t} PRIVATE RIGIDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                       RIGIDSWEEP_CLI="$<TARGET_FILE:rigidsweep_cli>")
+    add_dependencies(test_sweep_${t} rigidsweep_cli)
+  endforeach()
+  gtest_discover_tests(test_sweep_stream TEST_PREFIX "sweep." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(test_sweep_stream_memory TEST_PREFIX "sweep." DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 300 LABELS heavy RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,280 @@
+// The streamed sweep (issue 18, docs/SWEEP.md "Streaming") against the in-memory one: the same file
+// bytes (binary MSH 4.1 and VTU appended), the same result and quality report, and nothing written
+// when a hex is inverted mid-stream or the output cannot stream.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <rigidsweep/config/sweep_spec.hpp>
+#include <rigidsweep/error.hpp>
+#include <rigidsweep/io/hex_stream_writer.hpp>
+#include <rigidsweep/io/mesh_io.hpp>
+#include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/sweep/sweeper.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace rigidsweep {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kExamples = fs::path(RIGIDSWEEP_SOURCE_DIR) / "examples";
+
+fs::path scratch_dir() {
+  const fs::path d = fs::temp_directory_path() / ("rigidsweep_stream_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+SweepSpec example(const std::string& name, Index layers, std::optional<LayersMethod> method = std::nullopt) {
+  SweepSpec spec = read_sweep_spec(kExamples / (name + ".json"));
+  if (layers > 0) {
+    spec.path.layers = layers;
+    spec.path.layer_weights.clear();
+  }
+  if (method) spec.layers_method = *method;
+  return spec;
+}
+
+MeshWriteOptions options_for(const fs::path& p) {
+  MeshWriteOptions o;
+  o.binary = true;
+  o.vtu_encoding = VtuEncoding::appended;
+  if (p.extension() == ".vtu") o.binary = false;
+  return o;
+}
+
+void expect_same_check(const HexCheck& a, const HexCheck& b) {
+  EXPECT_EQ(a.done, b.done);
+  EXPECT_EQ(a.n_inverted, b.n_inverted);
+  EXPECT_EQ(a.min_scaled_jacobian, b.min_scaled_jacobian);
+  EXPECT_EQ(a.worst_hex, b.worst_hex);
+  EXPECT_EQ(a.worst_layer, b.worst_layer);
+  EXPECT_EQ(a.worst_centroid, b.worst_centroid);
+  EXPECT_EQ(a.per_layer_min_sj, b.per_layer_min_sj);
+  EXPECT_EQ(a.per_layer_mean_sj, b.per_layer_mean_sj);
+  EXPECT_EQ(a.interior_layers_ok, b.interior_layers_ok);
+  EXPECT_EQ(a.worst_interior_layer, b.worst_interior_layer);
+  EXPECT_EQ(a.blend_skew, b.blend_skew);
+  EXPECT_EQ(a.source_face_min_planar_sj, b.source_face_min_planar_sj);
+  EXPECT_EQ(a.end_face_min_planar_sj, b.end_face_min_planar_sj);
+}
+
+void expect_same_quality(const QualityReport& a, const QualityReport& b) {
+  EXPECT_EQ(a.n_elements, b.n_elements);
+  EXPECT_EQ(a.n_inverted, b.n_inverted);
+  for (Metric m : all_metrics) {
+    EXPECT_EQ(a.stats(m).min, b.stats(m).min) << metric_name(m);
+    EXPECT_EQ(a.stats(m).mean, b.stats(m).mean) << metric_name(m);
+    EXPECT_EQ(a.stats(m).max, b.stats(m).max) << metric_name(m);
+    EXPECT_EQ(a.stats(m).argmin, b.stats(m).argmin) << metric_name(m);
+  }
+  EXPECT_EQ(a.histogram.counts, b.histogram.counts);
+  ASSERT_EQ(a.below.size(), b.below.size());
+  for (std::size_t i = 0; i < a.below.size(); ++i) EXPECT_EQ(a.below[i].count, b.below[i].count);
+  ASSERT_EQ(a.worst.size(), b.worst.size());
+  for (std::size_t i = 0; i < a.worst.size(); ++i) {
+    EXPECT_EQ(a.worst[i].id, b.worst[i].id);
+    EXPECT_EQ(a.worst[i].layer, b.worst[i].layer);
+    EXPECT_EQ(a.worst[i].centroid, b.worst[i].centroid);
+    EXPECT_EQ(a.worst[i].sample, b.worst[i].sample);
+  }
+  ASSERT_EQ(a.layers.size(), b.layers.size());
+  for (std::size_t i = 0; i < a.layers.size(); ++i) {
+    EXPECT_EQ(a.layers[i].min_scaled_jacobian, b.layers[i].min_scaled_jacobian);
+    EXPECT_EQ(a.layers[i].mean_scaled_jacobian, b.layers[i].mean_scaled_jacobian);
+    EXPECT_EQ(a.layers[i].worst, b.layers[i].worst);
+  }
+}
+
+struct Case {
+  std::string spec;
+  Index layers;
+  std::optional<LayersMethod> method;
+};
+
+std::string label(const Case& c) {
+  return fmt::format("{} with {} layers ({})", c.spec, c.layers,
+                     c.method ? std::string(to_string(*c.method)) : std::string("spec's method"));
+}
+
+// Streams `c` to both formats and compares with the in-memory sweep written by write_hex_mesh().
+void check_case(const Case& c) {
+  SCOPED_TRACE(label(c));
+  const fs::path dir = scratch_dir();
+  const SweepSpec spec = example(c.spec, c.layers, c.method);
+  const SweepResult mem = sweep(spec);
+  const QualityReport mem_q = hex_quality_report(mem.mesh);
+  for (const char* ext : {".msh", ".vtu"}) {
+    SCOPED_TRACE(ext);
+    const fs::path pm = dir / (std::string("mem") + ext), ps = dir / (std::string("str") + ext);
+    write_hex_mesh(pm, mem.mesh, options_for(pm));
+    Sweeper s(spec);
+    QualityReport q;
+    SweepResult r;
+    {
+      HexStreamWriter w(ps, options_for(ps));
+      r = s.run(w, &q);
+      EXPECT_EQ(w.size(), fs::file_size(ps));
+    }
+    const std::string a = slurp(pm), b = slurp(ps);
+    EXPECT_GT(a.size(), 1000u);
+    EXPECT_TRUE(a == b) << "the streamed file differs (" << b.size() << " bytes against " << a.size() << ")";
+    EXPECT_TRUE(r.streamed);
+    EXPECT_EQ(r.mesh.n_hexes(), 0);  // nothing of the mesh held
+    EXPECT_EQ(r.n_hexes, mem.mesh.n_hexes());
+    EXPECT_EQ(r.n_nodes, mem.mesh.n_nodes());
+    EXPECT_EQ(r.layers_method, mem.layers_method);
+    EXPECT_EQ(r.layers_tried, mem.layers_tried);
+    ASSERT_EQ(r.layers.size(), mem.layers.size());
+    for (std::size_t k = 0; k < r.layers.size(); ++k) {
+      EXPECT_EQ(r.layers[k].stage.inverted_before, mem.layers[k].stage.inverted_before);
+      EXPECT_EQ(r.layers[k].stage.min_quality, mem.layers[k].stage.min_quality);
+      EXPECT_EQ(r.layers[k].stage.untangled, mem.layers[k].stage.untangled);
+    }
+    EXPECT_EQ(r.notes, mem.notes);
+    EXPECT_EQ(r.ceiling.min_hex_sj, mem.ceiling.min_hex_sj);
+    expect_same_check(r.hexes, mem.hexes);
+    expect_same_quality(q, mem_q);
+    fs::remove(pm);
+    fs::remove(ps);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Stream, SameBytesAsInMemoryOverTheExamples) {
+  // Layer counts 1 (no interior layer), 2 (no interior hex layer) and more; every path type.
+  for (const char* spec : {"sweep_circle_to_square", "sweep_revolve", "sweep_guide", "sweep_ring_to_square"})
+    for (Index layers : {1, 2, 9}) check_case({spec, layers, std::nullopt});
+}
+
+TEST(Stream, SameBytesAsInMemoryForEveryLayersMethod) {
+  // The twisted sweep folds the linear blend (automatic then takes the affine blend); the deform
+  // layers are solved a second time by the stream, which must give the same bits.
+  for (LayersMethod m :
+       {LayersMethod::automatic, LayersMethod::linear, LayersMethod::affine_blend, LayersMethod::deform})
+    check_case({"sweep_twist180", 6, m});
+  check_case({"sweep_deep_star", 0, std::nullopt});
+}
+
+TEST(Stream, TheStreamedFileReadsBackAsTheMesh) {
+  const fs::path dir = scratch_dir();
+  const SweepSpec spec = example("sweep_circle_to_square", 5);
+  const SweepResult mem = sweep(spec);
+  for (const char* ext : {".msh", ".vtu"}) {
+    const fs::path p = dir / (std::string("back") + ext);
+    {
+      HexStreamWriter w(p, options_for(p));
+      Sweeper(spec).run(w);
+    }
+    const HexMesh back = read_hex_mesh(p);
+    EXPECT_EQ(back.nodes, mem.mesh.nodes) << ext;
+    EXPECT_EQ(back.hexes, mem.mesh.hexes) << ext;
+    ASSERT_EQ(back.surfaces.size(), 3u) << ext;
+    for (std::size_t g = 0; g < 3; ++g) {
+      EXPECT_EQ(back.surfaces[g].name, mem.mesh.surfaces[g].name) << ext;
+      EXPECT_EQ(back.surfaces[g].quads, mem.mesh.surfaces[g].quads) << ext;
+    }
+    EXPECT_EQ(back.layer, mem.mesh.layer) << ext;
+  }
+  fs::remove_all(dir);
+}
+
+// A guide with a sharp bend: every layer is valid in its plane, but the hexes of the bend (layer 6
+// of 12) fold, after six layers have been streamed.
+SweepSpec folding_spec() {
+  const std::string text = fmt::format(
+      R"({{"source": {{"mesh": "{}"}}, "target": {{"loops": [[[-1,-1],[1,-1],[1,1],[-1,1]]]}},
+          "path": {{"type": "guide", "points": [[0,0,0],[0,0,3],[0.3,0,3.05],[3,0,3.05]], "layers": 12}}}})",
+      (kExamples / "disk_ogrid.msh").string());
+  return parse_sweep_spec(text, "fold.json", kExamples);
+}
+
+TEST(Stream, AnInvertedHexMidStreamLeavesNoFileAndTheSameError) {
+  const fs::path dir = scratch_dir();
+  const SweepSpec spec = folding_spec();
+  std::string in_memory;
+  try {
+    sweep(spec);
+    FAIL() << "the folding sweep did not fail in memory";
+  } catch (const NoValidResultError& e) {
+    in_memory = e.what();
+  }
+  EXPECT_NE(in_memory.find("layer 6"), std::string::npos) << in_memory;
+  for (const char* ext : {".msh", ".vtu"}) {
+    const fs::path p = dir / (std::string("fold") + ext);
+    try {
+      HexStreamWriter w(p, options_for(p));
+      Sweeper(spec).run(w);
+      FAIL() << "the folding sweep did not fail streamed";
+    } catch (const NoValidResultError& e) {
+      EXPECT_EQ(std::string(e.what()), in_memory);
+    }
+    EXPECT_FALSE(fs::exists(p)) << ext;
+  }
+  EXPECT_TRUE(fs::is_empty(dir)) << "a temporary was left behind";
+  fs::remove_all(dir);
+}
+
+TEST(Stream, WhatCannotStreamIsRefusedBeforeAnythingIsWritten) {
+  const fs::path dir = scratch_dir();
+  MeshWriteOptions ascii;
+  for (const char* name : {"a.exo", "a.vtk", "a.inp"}) {
+    EXPECT_FALSE(hex_stream_refusal(dir / name, options_for(dir / name)).empty()) << name;
+    EXPECT_THROW(HexStreamWriter(dir / name, options_for(dir / name)), InvalidInputError) << name;
+  }
+  EXPECT_NE(hex_stream_refusal(dir / "a.exo", {}).find("Exodus"), std::string::npos);
+  EXPECT_THROW(HexStreamWriter(dir / "a.msh", ascii), InvalidInputError);
+  MeshWriteOptions v22 = options_for(dir / "a.msh");
+  v22.msh_version = 22;
+  EXPECT_THROW(HexStreamWriter(dir / "a.msh", v22), InvalidInputError);
+  MeshWriteOptions zipped = options_for(dir / "a.vtu");
+  zipped.compress = true;
+  EXPECT_THROW(HexStreamWriter(dir / "a.vtu", zipped), InvalidInputError);
+  EXPECT_TRUE(hex_stream_refusal(dir / "a.msh", options_for(dir / "a.msh")).empty());
+  EXPECT_TRUE(hex_stream_refusal(dir / "a.vtu", options_for(dir / "a.vtu")).empty());
+  // Second-order hexes need the whole mesh for their mid nodes.
+  SweepSpec spec = example("sweep_circle_to_square", 3);
+  spec.element = HexElement::hex20;
+  {
+    HexStreamWriter w(dir / "o2.msh", options_for(dir / "o2.msh"));
+    EXPECT_THROW(Sweeper(spec).run(w), InvalidInputError);
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+  fs::remove_all(dir);
+}
+
+TEST(Stream, TheWriterRefusesLayersOutOfOrder) {
+  const fs::path dir = scratch_dir();
+  {
+    HexStreamWriter w(dir / "x.msh", options_for(dir / "x.msh"));
+    HexStreamLayout l;
+    l.nodes_per_layer = 4;
+    l.hex_layers = 2;
+    l.hexes_per_layer = 1;
+    w.begin(l);
+    const std::vector<Vec3> x(4, Vec3::Zero());
+    EXPECT_THROW(w.nodes(1, x), InvalidInputError);  // layer 0 first
+    w.nodes(0, x);
+    EXPECT_THROW(w.end(), InvalidInputError);  // layers missing
+    std::vector<Vec3> bad(4, Vec3::Zero());
+    bad[2].x() = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_THROW(w.nodes(1, bad), InvalidMeshError);
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rigidsweep
