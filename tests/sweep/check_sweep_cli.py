@@ -113,6 +113,61 @@ check(r.returncode == 2, f"no valid result: exit {r.returncode}: {r.stderr}")
 check(not os.path.exists(out), "no valid result: nothing written")
 check("element" in r.stderr, f"no valid result names an element: {r.stderr}")
 
+# --stream (docs/SWEEP.md "Streaming"): the same bytes as the binary / appended in-memory output,
+# read by Gmsh and meshio; refused formats and an inverted hex mid-stream leave no file.
+name = "sweep_twist180"
+spec = os.path.join(examples, name + ".json")
+for ext, flags in (("msh", ["--binary"]), ("vtu", ["--vtu-encoding", "appended"])):
+    mem, st = os.path.join(work, f"mem.{ext}"), os.path.join(work, f"stream.{ext}")
+    r1, r2 = run(spec, "-o", mem, *flags), run(spec, "-o", st, "--stream")
+    check(r1.returncode == 0 and r2.returncode == 0, f"--stream {ext}: exit {r1.returncode} {r2.returncode}: {r2.stderr}")
+    if r1.returncode or r2.returncode:
+        continue
+    check("streamed layer by layer" in r2.stdout, f"--stream {ext}: the summary says so")
+    check(open(mem, "rb").read() == open(st, "rb").read(), f"--stream {ext}: the same bytes as {flags}")
+    if ext == "msh":
+        mm = meshio.read(st)
+        hexes = np.concatenate([c.data for c in mm.cells if c.type == "hexahedron"])
+        points, data = mm.points, np.concatenate(mm.cell_data["scaled_jacobian"])[: len(hexes)]
+    else:
+        # meshio 5's raw appended reader re-encodes header and data as one base64 run and misreads
+        # UInt64 headers (the in-memory file fails alike); VTK's own reader is what ParaView uses.
+        try:
+            from vtkmodules.util.numpy_support import vtk_to_numpy
+            from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+        except ImportError:
+            print("python3-vtk9 is not installed: --stream vtu read-back skipped")
+            continue
+        rd = vtkXMLUnstructuredGridReader()
+        rd.SetFileName(st)
+        rd.Update()
+        ug = rd.GetOutput()
+        types = vtk_to_numpy(ug.GetCellTypesArray())
+        conn = vtk_to_numpy(ug.GetCells().GetConnectivityArray())
+        hexes = conn[: 8 * int(np.sum(types == 12))].reshape(-1, 8)
+        check(np.all(types[: len(hexes)] == 12) and np.all(types[len(hexes):] == 9), "--stream vtu: hexes then quads")
+        points = vtk_to_numpy(ug.GetPoints().GetData())
+        data = vtk_to_numpy(ug.GetCellData().GetArray("scaled_jacobian"))[: len(hexes)]
+    sj = hex_sj(points[hexes])
+    check(len(hexes) > 0 and np.allclose(sj, data, atol=1e-9), f"--stream {ext}: scaled_jacobian read back matches numpy's")
+    if ext == "msh":
+        g = gmsh_groups(st)
+        check(set(g) == {"source", "target", "side", "volume"} and g["volume"] == len(hexes),
+              f"--stream msh: gmsh groups {g}")
+for out, args in ((os.path.join(work, "stream.exo"), []), (os.path.join(work, "stream22.msh"), ["--msh-version", "22"])):
+    r = run(spec, "-o", out, "--stream", *args)
+    check(r.returncode == 1 and not os.path.exists(out), f"--stream {out} {args}: refused: {r.returncode} {r.stderr}")
+fold = os.path.join(work, "fold.json")
+with open(fold, "w") as f:
+    json.dump({"source": {"mesh": os.path.join(examples, "disk_ogrid.msh")},
+               "target": {"loops": [[[-1, -1], [1, -1], [1, 1], [-1, 1]]]},
+               "path": {"type": "guide", "points": [[0, 0, 0], [0, 0, 3], [0.3, 0, 3.05], [3, 0, 3.05]], "layers": 12}}, f)
+out = os.path.join(work, "fold.msh")
+r = run(fold, "-o", out, "--stream")
+check(r.returncode == 2 and not os.path.exists(out) and "layer 6" in r.stderr,
+      f"--stream, a hex inverted in layer 6: exit {r.returncode}, nothing written: {r.stderr}")
+check(not [f for f in os.listdir(work) if ".tmp." in f], "no temporary left behind")
+
 # A bad spec -> exit 1 with FILE:LINE.
 bad = os.path.join(work, "bad.json")
 with open(bad, "w") as f:
