@@ -1,5 +1,7 @@
 // Exodus II (.exo) through Debian's libexodusii (optional at build time; docs/FORMATS.md).
+#include <memory>
 #include <rigidsweep/io/atomic_file.hpp>
+#include <rigidsweep/mesh/hex_stream.hpp>
 
 #include "formats.hpp"
 
@@ -7,6 +9,7 @@
 #include <exodusII.h>
 
 #include <algorithm>
+#include <limits>
 #include <set>
 #endif
 
@@ -24,6 +27,13 @@ void write_exo_hex(const path& p, const HexMesh&, const MeshWriteOptions&) {
                   "libexodusii-dev and rebuild, "
                   "or write .msh, .vtu or .inp)",
                   p.string()));
+}
+
+std::unique_ptr<HexLayerSink> open_exo_stream(const path&, const path& target) {
+  throw InvalidInputError(fmt::format(
+      "cannot write '{}': this build of rigidsweep has no Exodus II support (install libexodusii-dev and "
+      "rebuild, or write .msh or .vtu)",
+      target.string()));
 }
 
 #else
@@ -222,6 +232,153 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o) {
   }
   exo.close();
   file.commit();
+}
+
+namespace {
+
+/// write_exo_hex() for a streamed sweep's mesh (one block): every definition first, from the
+/// layout, then each layer's coordinates, connectivity, set entries and variable values by partial
+/// writes at their places (ex_put_n_coord, ex_put_n_elem_conn, ex_put_partial_set/var).
+class ExoStream final : public HexLayerSink {
+public:
+  ExoStream(const path& tmp, const path& target) : exo_(tmp, target) {}
+
+  void begin(const HexStreamLayout& l) override {
+    lay_ = l;
+    const int id = exo_.id();
+    ex_set_max_name_length(id, 80);
+    // Node sets: the layout's, then each face group's nodes unless a set has its name (as in memory;
+    // a sweep's sets share the groups' names, so none is added: refused if one would be).
+    std::set<std::string> ns_names;
+    for (const auto& ns : l.node_sets) ns_names.insert(ns.name);
+    for (const auto& g : l.surfaces)
+      if (!ns_names.count(g.name))
+        throw InvalidInputError(fmt::format(
+            "streamed Exodus output: face group '{}' has no node set of its name (its nodes would be "
+            "gathered over the whole mesh)",
+            g.name));
+    const auto nodes = static_cast<int64_t>(l.n_nodes()), hexes = static_cast<int64_t>(l.n_hexes());
+    if (nodes > std::numeric_limits<int>::max() - 1 || hexes > std::numeric_limits<int>::max() - 1)
+      throw InvalidInputError("streamed Exodus output: more nodes or hexes than 32-bit ids hold");
+    exo_.check(ex_put_init(id, "rigidsweep hex mesh", 3, nodes, hexes, 1,
+                           static_cast<int64_t>(l.node_sets.size()), static_cast<int64_t>(l.surfaces.size())),
+               "init");
+    std::vector<std::string> coord_names{"x", "y", "z"};
+    auto cn = name_ptrs(coord_names);
+    exo_.check(ex_put_coord_names(id, cn.data()), "coordinate names");
+    exo_.check(ex_put_elem_block(id, 1, "HEX8", hexes, 8, 0), "element block");
+    exo_.check(ex_put_name(id, EX_ELEM_BLOCK, 1, l.volume_name.empty() ? "volume" : l.volume_name.c_str()),
+               "block name");
+    std::vector<std::string> names;
+    for (std::size_t k = 0; k < l.node_sets.size(); ++k) {
+      const auto& ns = l.node_sets[k];
+      exo_.check(ex_put_node_set_param(id, static_cast<ex_entity_id>(k + 1),
+                                       static_cast<int64_t>(ns.local.size() * ns.layers.size()), 0),
+                 "node set");
+      names.push_back(ns.name);
+    }
+    if (!names.empty()) {
+      auto np = name_ptrs(names);
+      exo_.check(ex_put_names(id, EX_NODE_SET, np.data()), "node set names");
+    }
+    names.clear();
+    for (std::size_t g = 0; g < l.surfaces.size(); ++g) {
+      int64_t count = 0;
+      for (Index c : l.surfaces[g].quads_per_layer) count += c;
+      exo_.check(ex_put_side_set_param(id, static_cast<ex_entity_id>(g + 1), count, 0), "side set");
+      names.push_back(l.surfaces[g].name);
+    }
+    if (!names.empty()) {
+      auto sp = name_ptrs(names);
+      exo_.check(ex_put_names(id, EX_SIDE_SET, sp.data()), "side set names");
+    }
+    std::vector<std::string> vars{"layer"};
+    for (const std::string& f : l.cell_fields) vars.push_back(f);
+    auto vp = name_ptrs(vars);
+    exo_.check(ex_put_variable_param(id, EX_ELEM_BLOCK, static_cast<int>(vars.size())), "variables");
+    exo_.check(ex_put_variable_names(id, EX_ELEM_BLOCK, static_cast<int>(vars.size()), vp.data()),
+               "variable names");
+    const double t = 0.0;
+    exo_.check(ex_put_time(id, 1, &t), "time");
+    set_done_.assign(l.node_sets.size(), 0);
+    side_done_.assign(l.surfaces.size(), 0);
+  }
+
+  void nodes(Index k, std::span<const Vec3> x) override {
+    const int id = exo_.id();
+    std::vector<double> cx(x.size()), cy(x.size()), cz(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      cx[i] = x[i].x();
+      cy[i] = x[i].y();
+      cz[i] = x[i].z();
+    }
+    const int64_t n = lay_.nodes_per_layer, first = static_cast<int64_t>(k) * n;
+    if (n > 0) exo_.check(ex_put_n_coord(id, first + 1, n, cx.data(), cy.data(), cz.data()), "coordinates");
+    for (std::size_t s = 0; s < lay_.node_sets.size(); ++s) {
+      const auto& ns = lay_.node_sets[s];
+      if (std::find(ns.layers.begin(), ns.layers.end(), k) == ns.layers.end() || ns.local.empty()) continue;
+      std::vector<int> v;
+      for (Index j : ns.local) v.push_back(static_cast<int>(first + j + 1));
+      exo_.check(ex_put_partial_set(id, EX_NODE_SET, static_cast<ex_entity_id>(s + 1), set_done_[s] + 1,
+                                    static_cast<int64_t>(v.size()), v.data(), nullptr),
+                 "node set");
+      set_done_[s] += static_cast<int64_t>(v.size());
+    }
+  }
+
+  void hexes(const HexLayerBlock& b) override {
+    const int id = exo_.id();
+    const int64_t m = lay_.hexes_per_layer, first = static_cast<int64_t>(b.layer) * m;
+    std::vector<int> conn;
+    conn.reserve(b.hexes.size() * 8);
+    for (const Hex& h : b.hexes)
+      for (Index v : h) conn.push_back(v + 1);  // HEX8 order is VTK's
+    exo_.check(ex_put_n_elem_conn(id, 1, first + 1, m, conn.data()), "connectivity");
+    for (std::size_t g = 0; g < b.quads.size(); ++g) {
+      if (b.quads[g].empty()) continue;
+      std::vector<int> elems, sides;
+      for (std::size_t q = 0; q < b.quads[g].size(); ++q) {
+        const Index owner = b.owner[g][q];
+        const Hex& h = b.hexes[static_cast<std::size_t>(owner - first)];
+        int side = -1;
+        for (int lf = 0; lf < 6 && side < 0; ++lf) {
+          int same = 0;
+          for (int c : hex_local_faces[static_cast<std::size_t>(lf)])
+            for (Index v : b.quads[g][q]) same += h[static_cast<std::size_t>(c)] == v;
+          if (same == 4) side = lf;
+        }
+        if (side < 0)
+          throw InvalidMeshError(fmt::format("quad {} of face group '{}' is not a face of hex {}",
+                                             side_done_[g] + static_cast<int64_t>(q), lay_.surfaces[g].name,
+                                             owner));
+        elems.push_back(static_cast<int>(owner + 1));
+        sides.push_back(side + 1);  // Exodus sides are hex_local_faces + 1
+      }
+      exo_.check(ex_put_partial_set(id, EX_SIDE_SET, static_cast<ex_entity_id>(g + 1), side_done_[g] + 1,
+                                    static_cast<int64_t>(elems.size()), elems.data(), sides.data()),
+                 "side set");
+      side_done_[g] += static_cast<int64_t>(elems.size());
+    }
+    std::vector<double> v(static_cast<std::size_t>(m), static_cast<double>(b.layer));
+    exo_.check(ex_put_partial_var(id, 1, EX_ELEM_BLOCK, 1, 1, first + 1, m, v.data()), "variable values");
+    for (std::size_t f = 0; f < b.fields.size(); ++f)
+      exo_.check(ex_put_partial_var(id, 1, EX_ELEM_BLOCK, static_cast<int>(f) + 2, 1, first + 1, m,
+                                    b.fields[f].data()),
+                 "variable values");
+  }
+
+  void end() override { exo_.close(); }
+
+private:
+  ExoFile exo_;
+  HexStreamLayout lay_;
+  std::vector<int64_t> set_done_, side_done_;
+};
+
+}  // namespace
+
+std::unique_ptr<HexLayerSink> open_exo_stream(const path& tmp, const path& target) {
+  return std::make_unique<ExoStream>(tmp, target);
 }
 
 #endif

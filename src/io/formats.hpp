@@ -7,10 +7,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <iterator>
+#include <memory>
 #include <ostream>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/mesh/hex_mesh.hpp>
+#include <rigidsweep/mesh/hex_stream.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <string>
 #include <string_view>
@@ -169,5 +171,8 @@ std::string vtu_appended_head(std::uint64_t np, std::uint64_t nc, const std::vec
                               const std::vector<std::pair<std::string, std::string>>& cell_arrays,
                               std::uint64_t connectivity);
 std::string vtu_appended_tail();
+/// A sink writing Exodus II to `tmp` by partial writes (end() closes it; the caller renames).
+/// \throw InvalidInputError without Exodus support
+std::unique_ptr<HexLayerSink> open_exo_stream(const path& tmp, const path& target);
 
 }  // namespace rigidsweep::io_detail

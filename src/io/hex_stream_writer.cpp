@@ -45,6 +45,14 @@ std::string hex_stream_refusal(const fs::path& path, const MeshWriteOptions& o) 
              "the first layer";
     return {};
   }
+  if (f == MeshFormat::exo) {
+    if (!io_detail::exodus_built())
+      return fmt::format(
+          "'{}': this build has no Exodus II support (install libexodusii-dev and rebuild, or "
+          "stream .msh or .vtu)",
+          path.string());
+    return {};
+  }
   if (f == MeshFormat::vtu) {
     if (o.vtu_encoding != VtuEncoding::appended || o.compress)
       return "streamed .vtu output is raw appended data, uncompressed (--vtu-encoding appended, no "
@@ -52,9 +60,9 @@ std::string hex_stream_refusal(const fs::path& path, const MeshWriteOptions& o) 
     return {};
   }
   return fmt::format(
-      "'{}': streamed output is .msh (binary MSH 4.1) or .vtu (appended raw data); {} is written from the "
-      "whole mesh (drop --stream)",
-      path.string(), f == MeshFormat::exo ? "Exodus II" : "this format");
+      "'{}': streamed output is .msh (binary MSH 4.1), .vtu (appended raw data) or .exo; this format is "
+      "written from the whole mesh (drop --stream)",
+      path.string());
 }
 
 struct HexStreamWriter::Impl {
@@ -62,6 +70,7 @@ struct HexStreamWriter::Impl {
   MeshWriteOptions opt;
   bool msh = true;
   std::unique_ptr<AtomicFile> file;
+  std::unique_ptr<HexLayerSink> exo;  // .exo: libexodusii's partial writes instead of ours
   int fd = -1;
   HexStreamLayout lay;
   bool begun = false, ended = false;
@@ -236,6 +245,10 @@ HexStreamWriter::HexStreamWriter(fs::path path, const MeshWriteOptions& options)
   impl_->target = std::move(path);
   impl_->opt = options;
   impl_->file = std::make_unique<AtomicFile>(impl_->target, true);
+  if (format_from_path(impl_->target) == MeshFormat::exo) {
+    impl_->exo = io_detail::open_exo_stream(impl_->file->temporary_path(), impl_->target);
+    return;
+  }
   impl_->fd = ::open(impl_->file->temporary_path().c_str(), O_WRONLY);
   if (impl_->fd < 0)
     throw IoError(fmt::format("cannot write '{}': {}", impl_->target.string(), std::strerror(errno)));
@@ -282,7 +295,9 @@ void HexStreamWriter::begin(const HexStreamLayout& layout) {
     q += s.gcount(g);
   }
   s.gdone.assign(layout.surfaces.size(), 0);
-  if (s.msh)
+  if (s.exo)
+    s.exo->begin(layout);
+  else if (s.msh)
     s.begin_msh();
   else
     s.begin_vtu();
@@ -306,6 +321,11 @@ void HexStreamWriter::nodes(Index node_layer, std::span<const Vec3> x) {
     }
     s.lo = s.lo.cwiseMin(x[j]);
     s.hi = s.hi.cwiseMax(x[j]);
+  }
+  if (s.exo) {
+    s.exo->nodes(node_layer, x);
+    ++s.next_nodes;
+    return;
   }
   const std::uint64_t off = s.msh ? s.node_coords : s.vtu_points;
   s.write_run(off + first * 24, x.size(), 24, [&](std::string& b, std::uint64_t j) {
@@ -348,7 +368,9 @@ void HexStreamWriter::hexes(const HexLayerBlock& blk) {
     return a == 0 ? static_cast<double>(k) : blk.fields[a - 1][c];
   };
   const std::size_t na = 1 + nf;
-  if (s.msh) {
+  if (s.exo) {
+    s.exo->hexes(blk);
+  } else if (s.msh) {
     s.write_run(s.elem_hexes + first * 72, s.m, 72, [&](std::string& b, std::uint64_t c) {
       put(b, first + c + 1);
       for (Index v : blk.hexes[c]) put(b, static_cast<std::uint64_t>(v) + 1);
@@ -411,6 +433,13 @@ void HexStreamWriter::end() {
   if (!s.begun || s.ended || s.next_hexes != s.lay.hex_layers)
     throw InvalidInputError(
         fmt::format("streamed mesh: end() after {} of {} hex layers", s.next_hexes, s.lay.hex_layers));
+  if (s.exo) {
+    s.exo->end();
+    s.file->commit();
+    s.size = std::filesystem::file_size(s.target);
+    s.ended = true;
+    return;
+  }
   if (s.msh) {
     std::vector<std::string> names;
     for (const auto& g : s.lay.surfaces) names.push_back(g.name);

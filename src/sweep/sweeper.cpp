@@ -331,8 +331,6 @@ SweepResult Sweeper::run() {
   std::string layer_note;
   const auto frames = path_frames(s.spec.path, s.layers->t);
   r.mesh = assemble_hexes(*s.source, *s.topo, s.layers->positions, frames);
-  r.n_nodes = r.mesh.n_nodes();
-  r.n_hexes = r.mesh.n_hexes();
   s.times.assembly = now_seconds() - t0;
   if (s.options.check_hexes) {
     t0 = now_seconds();
@@ -380,6 +378,8 @@ SweepResult Sweeper::run() {
                       "kept straight",
                       hex_element_name(s.spec.element), r.high_order.straightened_hexes));
   }
+  r.n_nodes = r.mesh.n_nodes();  // with the second-order nodes
+  r.n_hexes = r.mesh.n_hexes();
   s.finish_result(r, s.layers->method, s.layers->tried, s.layers->reports, layer_note);
   return r;
 }
@@ -463,6 +463,16 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
   layout.surfaces[0].quads_per_layer.front() = m;
   layout.surfaces[1].quads_per_layer.back() = m;
   if (s.options.check_hexes) layout.cell_fields.push_back("scaled_jacobian");
+  {
+    // assemble_hexes()'s node sets: the end layers and the boundary nodes of every layer.
+    std::vector<Index> all(sz(n)), every(sz(L) + 1), bnodes;
+    for (Index j = 0; j < n; ++j) all[sz(j)] = j;
+    for (Index k = 0; k <= L; ++k) every[sz(k)] = k;
+    for (const auto& loop : s.topo->boundary_loops) bnodes.insert(bnodes.end(), loop.begin(), loop.end());
+    std::sort(bnodes.begin(), bnodes.end());
+    bnodes.erase(std::unique(bnodes.begin(), bnodes.end()), bnodes.end());
+    layout.node_sets = {{"source", all, {0}}, {"target", all, {L}}, {"side", bnodes, every}};
+  }
   clock(t_assembly);
 
   std::optional<HexQualityStream> qs;

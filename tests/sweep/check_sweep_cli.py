@@ -117,7 +117,7 @@ check("element" in r.stderr, f"no valid result names an element: {r.stderr}")
 # read by Gmsh and meshio; refused formats and an inverted hex mid-stream leave no file.
 name = "sweep_twist180"
 spec = os.path.join(examples, name + ".json")
-for ext, flags in (("msh", ["--binary"]), ("vtu", ["--vtu-encoding", "appended"])):
+for ext, flags in (("msh", ["--binary"]), ("vtu", ["--vtu-encoding", "appended"]), ("exo", [])):
     mem, st = os.path.join(work, f"mem.{ext}"), os.path.join(work, f"stream.{ext}")
     r1, r2 = run(spec, "-o", mem, *flags), run(spec, "-o", st, "--stream")
     check(r1.returncode == 0 and r2.returncode == 0, f"--stream {ext}: exit {r1.returncode} {r2.returncode}: {r2.stderr}")
@@ -125,7 +125,16 @@ for ext, flags in (("msh", ["--binary"]), ("vtu", ["--vtu-encoding", "appended"]
         continue
     check("streamed layer by layer" in r2.stdout, f"--stream {ext}: the summary says so")
     check(open(mem, "rb").read() == open(st, "rb").read(), f"--stream {ext}: the same bytes as {flags}")
-    if ext == "msh":
+    if ext == "exo":
+        try:
+            import netCDF4  # noqa: F401  (meshio's Exodus reader needs it)
+        except ImportError:
+            continue
+        mm = meshio.read(st)
+        hexes = np.concatenate([c.data for c in mm.cells if c.type == "hexahedron"])
+        check({"source", "target", "side"} <= set(mm.point_sets), f"--stream exo: node sets {list(mm.point_sets)}")
+        points, data = mm.points, np.concatenate(mm.cell_data["scaled_jacobian"])
+    elif ext == "msh":
         mm = meshio.read(st)
         hexes = np.concatenate([c.data for c in mm.cells if c.type == "hexahedron"])
         points, data = mm.points, np.concatenate(mm.cell_data["scaled_jacobian"])[: len(hexes)]
@@ -154,7 +163,7 @@ for ext, flags in (("msh", ["--binary"]), ("vtu", ["--vtu-encoding", "appended"]
         g = gmsh_groups(st)
         check(set(g) == {"source", "target", "side", "volume"} and g["volume"] == len(hexes),
               f"--stream msh: gmsh groups {g}")
-for out, args in ((os.path.join(work, "stream.exo"), []), (os.path.join(work, "stream22.msh"), ["--msh-version", "22"])):
+for out, args in ((os.path.join(work, "stream.vtk"), []), (os.path.join(work, "stream22.msh"), ["--msh-version", "22"])):
     r = run(spec, "-o", out, "--stream", *args)
     check(r.returncode == 1 and not os.path.exists(out), f"--stream {out} {args}: refused: {r.returncode} {r.stderr}")
 fold = os.path.join(work, "fold.json")

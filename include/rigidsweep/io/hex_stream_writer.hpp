@@ -1,7 +1,8 @@
 #pragma once
 // Streamed hex mesh output (docs/SWEEP.md "Streaming", docs/FORMATS.md): binary MSH 4.1 or VTU with
-// raw appended data, written as the layers come. Every size is known from the layout, so each
-// layer's bytes go straight to their final place in the file; the bytes are those
+// raw appended data, written as the layers come, or Exodus II by blocks of layers (libexodusii's
+// partial writes; the same mesh as write_hex_mesh(), not necessarily the same bytes). Every size is known
+// from the layout, so each layer's bytes go straight to their final place in the file; the bytes are those
 // write_hex_mesh() writes for the same mesh (the same groups and cell arrays). Atomic like every
 // writer: a temporary renamed in end(), removed if the writer is destroyed before.
 #include <cstdint>
@@ -13,8 +14,9 @@
 
 namespace rigidsweep {
 
-/// Why `path` with `options` cannot be streamed ("" when it can): only .msh (binary 4.1) and .vtu
-/// (appended, uncompressed) stream; the message names what to use instead.
+/// Why `path` with `options` cannot be streamed ("" when it can): only .msh (binary 4.1), .vtu
+/// (appended, uncompressed) and .exo (in a build with Exodus) stream; the message names what to use
+/// instead.
 std::string hex_stream_refusal(const std::filesystem::path& path, const MeshWriteOptions& options);
 
 class HexStreamWriter final : public HexLayerSink {
@@ -34,7 +36,7 @@ public:
   /// \throw InvalidInputError if a layer is missing; IoError
   void end() override;
 
-  /// Bytes of the finished file (known from begin()).
+  /// Bytes of the finished file (known from begin(); for .exo after end()).
   std::uint64_t size() const noexcept;
 
 private:

@@ -23,6 +23,14 @@ struct HexStreamLayout {
     std::vector<Index> quads_per_layer;  ///< L entries: the group's quads that hex layer k brings
   };
   std::vector<Group> surfaces;
+  /// Node sets (HexMesh::node_sets; written by the Exodus writer only, as in memory): node k·n + j
+  /// is in the set when k is one of `layers` (ascending) and j one of `local` (ascending).
+  struct NodeSet {
+    std::string name;
+    std::vector<Index> local;
+    std::vector<Index> layers;
+  };
+  std::vector<NodeSet> node_sets;
   /// Per-hex real arrays whose values come with each hex layer (after the "layer" array, which the
   /// writers make themselves, as HexMesh::layer's).
   std::vector<std::string> cell_fields;

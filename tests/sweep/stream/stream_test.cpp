@@ -191,6 +191,25 @@ TEST(Stream, TheStreamedFileReadsBackAsTheMesh) {
   fs::remove_all(dir);
 }
 
+TEST(Stream, ExodusByBlocksOfLayersHoldsTheSameMesh) {
+  if (!has_exodus_support()) GTEST_SKIP() << "this build has no Exodus II support";
+  const fs::path dir = scratch_dir();
+  for (const char* name : {"sweep_circle_to_square", "sweep_ring_to_square"}) {
+    SCOPED_TRACE(name);
+    const SweepSpec spec = example(name, 4);
+    const SweepResult mem = sweep(spec);
+    write_hex_mesh(dir / "mem.exo", mem.mesh);
+    {
+      HexStreamWriter w(dir / "str.exo");
+      Sweeper(spec).run(w);
+    }
+    // netCDF lays every variable at an offset fixed by the header, and the definitions are made in
+    // the same order: the partial writes land where the whole ones did.
+    EXPECT_TRUE(slurp(dir / "mem.exo") == slurp(dir / "str.exo"));
+  }
+  fs::remove_all(dir);
+}
+
 // A guide with a sharp bend: every layer is valid in its plane, but the hexes of the bend (layer 6
 // of 12) fold, after six layers have been streamed.
 SweepSpec folding_spec() {
@@ -230,11 +249,11 @@ TEST(Stream, AnInvertedHexMidStreamLeavesNoFileAndTheSameError) {
 TEST(Stream, WhatCannotStreamIsRefusedBeforeAnythingIsWritten) {
   const fs::path dir = scratch_dir();
   MeshWriteOptions ascii;
-  for (const char* name : {"a.exo", "a.vtk", "a.inp"}) {
+  for (const char* name : {"a.vtk", "a.inp"}) {
     EXPECT_FALSE(hex_stream_refusal(dir / name, options_for(dir / name)).empty()) << name;
     EXPECT_THROW(HexStreamWriter(dir / name, options_for(dir / name)), InvalidInputError) << name;
   }
-  EXPECT_NE(hex_stream_refusal(dir / "a.exo", {}).find("Exodus"), std::string::npos);
+  EXPECT_EQ(hex_stream_refusal(dir / "a.exo", {}).empty(), has_exodus_support());
   EXPECT_THROW(HexStreamWriter(dir / "a.msh", ascii), InvalidInputError);
   MeshWriteOptions v22 = options_for(dir / "a.msh");
   v22.msh_version = 22;
