@@ -479,6 +479,7 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
 
   // ---- the sweep, stage by stage so that an interruption is honoured between them ---------------
   SweepOptions options;
+  options.should_continue = [] { return !interrupt_requested(); };
 #ifdef RIGIDSWEEP_HAVE_GMSH
   options.outline_mesher = mesh_outline_quads;
 #endif

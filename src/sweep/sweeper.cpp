@@ -497,6 +497,9 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
   std::array<std::vector<Quad>, 3> gq;
   std::array<std::vector<Index>, 3> go;
   for (Index k = 0; k < L; ++k) {
+    if (s.options.should_continue && !s.options.should_continue())
+      throw NoValidResultError(
+          fmt::format("streamed sweep stopped before hex layer {} of {}: nothing was written", k, L));
     if (k > 0) {
       x_lo = std::move(x_hi);
       std::swap(lo, hi);

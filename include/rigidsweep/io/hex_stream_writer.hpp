@@ -1,5 +1,5 @@
 #pragma once
-// Streamed hex mesh output (docs/SWEEP.md "Streaming", docs/FORMATS.md): binary MSH 4.1 or VTU with
+// Streamed hex mesh output (docs/SWEEP.md "Streaming"): binary MSH 4.1 or VTU with
 // raw appended data, written as the layers come, or Exodus II by blocks of layers (libexodusii's
 // partial writes; the same mesh as write_hex_mesh(), not necessarily the same bytes). Every size is known
 // from the layout, so each layer's bytes go straight to their final place in the file; the bytes are those

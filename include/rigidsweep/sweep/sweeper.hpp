@@ -27,6 +27,9 @@ struct SweepOptions {
   OutlineMesher outline_mesher;
   /// Compute every hex's scaled Jacobian and refuse (NoValidResultError) if one is <= 0.
   bool check_hexes = true;
+  /// The streamed run asks this before each hex layer; false stops it (NoValidResultError naming
+  /// the layer; the sink's end() is not called, so a writer leaves no file). Empty: never stops.
+  std::function<bool()> should_continue;
 };
 
 struct SweepTimes {

@@ -246,6 +246,23 @@ TEST(Stream, AnInvertedHexMidStreamLeavesNoFileAndTheSameError) {
   fs::remove_all(dir);
 }
 
+TEST(Stream, StoppedBetweenLayersItLeavesNoFile) {
+  const fs::path dir = scratch_dir();
+  SweepOptions o;
+  int asked = 0;
+  o.should_continue = [&asked] { return ++asked <= 3; };  // Ctrl-C during hex layer 2
+  try {
+    HexStreamWriter w(dir / "stop.msh", options_for(dir / "stop.msh"));
+    Sweeper(example("sweep_circle_to_square", 8), o).run(w);
+    FAIL() << "the stream did not stop";
+  } catch (const NoValidResultError& e) {
+    EXPECT_NE(std::string(e.what()).find("hex layer 3 of 8"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(asked, 4);
+  EXPECT_TRUE(fs::is_empty(dir));
+  fs::remove_all(dir);
+}
+
 TEST(Stream, WhatCannotStreamIsRefusedBeforeAnythingIsWritten) {
   const fs::path dir = scratch_dir();
   MeshWriteOptions ascii;
