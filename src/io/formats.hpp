@@ -7,13 +7,16 @@
 #include <cstdint>
 #include <filesystem>
 #include <iterator>
+#include <memory>
 #include <ostream>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/mesh/hex_mesh.hpp>
+#include <rigidsweep/mesh/hex_stream.hpp>
 #include <rigidsweep/mesh/poly_mesh2.hpp>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace rigidsweep {
@@ -179,5 +182,23 @@ bool single_unnamed_block(const HexMesh& m);
 /// of hex_blocks for a mesh of that many blocks.
 int part_block_count(const HexMesh& m, const MeshPart& part);
 std::string part_block_name(const HexMesh& m, int n_blocks, int id);
+// ---- the streamed writer's fixed parts (hex_stream_writer.cpp), made by the in-memory writers' code
+/// write_msh_hex()'s binary 4.1 $MeshFormat, $PhysicalNames and $Entities for one unnamed block
+/// with these face groups (its length does not depend on the box).
+std::string msh41_binary_prelude(const std::vector<std::string>& surfaces, const std::string& volume_name,
+                                 const Vec3& lo, const Vec3& hi);
+/// A name as write_msh_hex() quotes it.
+std::string msh_quoted_name(std::string_view s);
+/// write_vtu_hex()'s XML (appended raw, uncompressed) up to the '_' that starts the appended data:
+/// the cell arrays (name, VTU type) then face_group, Points, connectivity (`connectivity` Int64
+/// entries), offsets, types; each array in the data is a UInt64 byte count then its bytes, in
+/// that order.
+std::string vtu_appended_head(std::uint64_t np, std::uint64_t nc, const std::vector<std::string>& group_names,
+                              const std::vector<std::pair<std::string, std::string>>& cell_arrays,
+                              std::uint64_t connectivity);
+std::string vtu_appended_tail();
+/// A sink writing Exodus II to `tmp` by partial writes (end() closes it; the caller renames).
+/// \throw InvalidInputError without Exodus support
+std::unique_ptr<HexLayerSink> open_exo_stream(const path& tmp, const path& target);
 
 }  // namespace rigidsweep::io_detail
