@@ -989,6 +989,18 @@ public:
     for (const auto& [dim, tag, name] : names) out_.print("{} {} \"{}\"\n", dim, tag, msh_name(name));
     out_.text("$EndPhysicalNames\n");
   }
+  /// An entity's bounding box: 6 doubles, or (ASCII) 6 numbers each followed by a space.
+  void box(const Vec3& lo, const Vec3& hi) {
+    for (const Vec3* v : {&lo, &hi})
+      for (int k = 0; k < 3; ++k) {
+        if (bin_) {
+          out_.binary((*v)[k]);
+        } else {
+          out_.real((*v)[k]);
+          out_.text(" ");
+        }
+      }
+  }
   /// 4.1 only: surfaces and volumes, each with at most one physical tag (0 = none).
   void entities(const std::vector<std::pair<int, int>>& surfaces,
                 const std::vector<std::pair<int, int>>& volumes, const Vec3& lo, const Vec3& hi) {
@@ -998,21 +1010,13 @@ public:
       for (const auto& [tag, phys] : *list) {
         if (bin_) {
           out_.binary(std::int32_t{tag});
-          for (int k = 0; k < 3; ++k) out_.binary(lo[k]);
-          for (int k = 0; k < 3; ++k) out_.binary(hi[k]);
+          box(lo, hi);
           out_.binary(std::uint64_t{phys != 0 ? 1u : 0u});
           if (phys != 0) out_.binary(std::int32_t{phys});
           out_.binary(std::uint64_t{0});
         } else {
           out_.print("{} ", tag);
-          for (int k = 0; k < 3; ++k) {
-            out_.real(lo[k]);
-            out_.text(" ");
-          }
-          for (int k = 0; k < 3; ++k) {
-            out_.real(hi[k]);
-            out_.text(" ");
-          }
+          box(lo, hi);
           if (phys != 0) {
             out_.print("1 {} 0\n", phys);
           } else {
@@ -1195,20 +1199,12 @@ public:
           out_.binary(std::int32_t{parent});
           out_.binary(std::uint64_t{1});
           out_.binary(std::int32_t{partition});
-          for (int k = 0; k < 3; ++k) out_.binary(lo[k]);
-          for (int k = 0; k < 3; ++k) out_.binary(hi[k]);
+          box(lo, hi);
           out_.binary(std::uint64_t{0});
           out_.binary(std::uint64_t{0});
         } else {
           out_.print("{} {} {} 1 {} ", tag, dim, parent, partition);
-          for (int k = 0; k < 3; ++k) {
-            out_.real(lo[k]);
-            out_.text(" ");
-          }
-          for (int k = 0; k < 3; ++k) {
-            out_.real(hi[k]);
-            out_.text(" ");
-          }
+          box(lo, hi);
           out_.text("0 0\n");
         }
       }
