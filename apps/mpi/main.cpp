@@ -170,6 +170,7 @@ struct Args {
   bool gather = false;
   bool quiet = false;
   cli::CadFlags cad;
+  MeshWriteOptions write;  // --msh-version, --binary, --vtu-encoding, --compress
 };
 
 /// What the classification decided, as text: every rank compares its own with rank 0's.
@@ -312,6 +313,12 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   std::optional<Failure> failed = attempt([&] {
     if (a.output.empty()) throw CliError("--output is required");
     const MeshFormat format = format_from_path(a.output);
+    if (a.write.msh_version != 41 && a.write.msh_version != 22)
+      throw CliError(fmt::format("--msh-version must be 22 or 41, got {}", a.write.msh_version));
+    if (a.write.binary && format != MeshFormat::msh) throw CliError("--binary applies to .msh output only");
+    if (!a.gather && format == MeshFormat::msh && a.write.msh_version != 41)
+      throw CliError("partitioned .msh pieces are MSH 4.1: drop --msh-version 22, or add --gather");
+    cli::check_vtu_write_flags(a.write, format);
     if (!a.gather && format != MeshFormat::pvtu && format != MeshFormat::msh && format != MeshFormat::exo)
       throw CliError(fmt::format(
           "without --gather the mesh is written in pieces, one per rank: -o must end in .pvtu (VTU pieces), "
@@ -465,7 +472,7 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
     cli::StagedOutputs staged;
     StagedFiles pieces;
     if (a.gather) {
-      staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh); });
+      staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh, a.write); });
     } else {
       // One piece per rank, holding the groups that rank swept; written by rank 0 from the gathered
       // mesh (docs/MPI.md "Pieces"), all staged before any is renamed into place.
@@ -474,8 +481,8 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
       for (std::size_t g = 0; g < sizes.size(); ++g)
         part_of_hex.insert(part_of_hex.end(), static_cast<std::size_t>(sizes[g].hexes), rank_of_group[g]);
       std::vector<MeshPart> mesh_parts = split_mesh(mesh, part_of_hex, comm.size());
-      for (const MeshPart& p : mesh_parts) pieces.append(stage_part(a.output, p));
-      pieces.append(stage_master(a.output, mesh_parts.front()));
+      for (const MeshPart& p : mesh_parts) pieces.append(stage_part(a.output, p, a.write));
+      pieces.append(stage_master(a.output, mesh_parts.front(), a.write));
     }
     m.write_seconds = write_clock.seconds();
     m.total_seconds = total.seconds();
@@ -526,6 +533,12 @@ int run(int argc, char** argv) {
   sub->add_option("--report", a.report, "JSON report: the sweep's, with every rank's figures under \"mpi\"")
       ->type_name("FILE");
   sub->add_flag("-q,--quiet", a.quiet, "Print only errors");
+  const std::string out_group = "Output";
+  sub->add_option("--msh-version", a.write.msh_version, "MSH version of .msh output: 41 or 22 (--gather)")
+      ->default_str("41")
+      ->group(out_group);
+  sub->add_flag("--binary", a.write.binary, "Binary .msh output (one file or the pieces)")->group(out_group);
+  cli::add_vtu_write_flags(*sub, a.write, out_group);
   cli::add_cad_flags(*sub, a.cad);
   try {
     app.parse(argc, argv);

@@ -148,6 +148,42 @@ def same_hex20_np2(ctx):
 
 
 @case
+def write_options_np2(ctx):
+    """The writer's options travel: --binary with --gather is serial's binary file byte for byte;
+    compressed appended .pvtu pieces and binary .msh pieces hold the same hexes as the gathered mesh
+    (VTK's parallel reader, Gmsh merging the pieces); --msh-version 22 pieces are refused."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    s = subprocess.run([ctx.cli, "sweep", step, "-o", os.path.join(ctx.tmp, "s.msh"), "--binary", "-q"],
+                       capture_output=True, text=True, timeout=120)
+    check(s.returncode == 0, s.stderr)
+    p = mpirun(["sweep", step, "-o", "m.msh", "--gather", "--binary", "-q"], 2, ctx)
+    check(p.returncode == 0, p.stderr[-800:])
+    a, b = (open(os.path.join(ctx.tmp, f), "rb").read() for f in ("s.msh", "m.msh"))
+    check(a == b, "-np 2 --binary differs from serial's binary file")
+    n_hexes = len(mesh_key(os.path.join(ctx.tmp, "s.msh"))[1])
+    p = mpirun(["sweep", step, "-o", "c.pvtu", "--vtu-encoding", "appended", "--compress", "-q"], 2, ctx)
+    check(p.returncode == 0, p.stderr[-800:])
+    check(b"compressor=" in open(os.path.join(ctx.tmp, "c_0.vtu"), "rb").read(1 << 16), "piece 0 is not compressed")
+    import vtk
+    r = vtk.vtkXMLPUnstructuredGridReader()
+    r.SetFileName(os.path.join(ctx.tmp, "c.pvtu"))
+    r.Update()
+    g = r.GetOutput()
+    got = sum(1 for c in range(g.GetNumberOfCells()) if g.GetCellType(c) == 12)
+    check(got == n_hexes, f"VTK reads {got} hexes from the compressed pieces, want {n_hexes}")
+    p = mpirun(["sweep", step, "-o", "b.msh", "--binary", "-q"], 2, ctx)
+    check(p.returncode == 0, p.stderr[-800:])
+    code = ("import gmsh\ngmsh.initialize(); gmsh.option.setNumber('General.Terminal', 0)\n"
+            + "".join(f"gmsh.merge({os.path.join(ctx.tmp, f'b_{k}.msh')!r})\n" for k in (1, 2))
+            + "print(len(set(gmsh.model.mesh.getElementsByType(5)[0])))\ngmsh.finalize()\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    check(out.returncode == 0 and int(out.stdout.split()[-1]) == n_hexes, f"Gmsh on binary pieces: {out.stdout}{out.stderr[-300:]}")
+    p = mpirun(["sweep", step, "-o", "v22.msh", "--msh-version", "22", "-q"], 2, ctx)
+    check(p.returncode == 1 and "MSH 4.1" in p.stderr, f"--msh-version 22 pieces: exit {p.returncode} {p.stderr[-300:]}")
+    check(not [f for f in os.listdir(ctx.tmp) if f.startswith("v22")], "MSH 2.2 pieces were written")
+
+
+@case
 def refused_without_gather(ctx):
     """Without --gather the output is one piece per rank: a format that has no pieces (.vtu) is
     refused before any work, naming the ones that do, and nothing is written."""
