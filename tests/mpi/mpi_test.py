@@ -44,7 +44,12 @@ def check(cond, what):
 
 def mpirun(args, np, ctx):
     cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(np), ctx.mpi] + args
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=ctx.tmp)
+    env = dict(os.environ)
+    if "ASAN_OPTIONS" in env:
+        # Under the asan preset: OpenMPI itself leaks at MPI_Finalize (its MCA components, unloaded
+        # by then, so no suppression can name them); leaks are checked everywhere else.
+        env["ASAN_OPTIONS"] += ":detect_leaks=0"
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ctx.tmp, env=env)
 
 
 def mesh_key(path):
