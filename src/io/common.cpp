@@ -338,6 +338,16 @@ std::vector<Index> face_group_owners(const HexMesh& m) {
   return owner;
 }
 
+std::pair<Vec3, Vec3> node_box(const std::vector<Vec3>& nodes) {
+  if (nodes.empty()) return {Vec3::Zero(), Vec3::Zero()};
+  Vec3 lo = nodes[0], hi = nodes[0];
+  for (const Vec3& q : nodes) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  return {lo, hi};
+}
+
 std::vector<Index> group_nodes(const FaceGroup& g) {
   std::vector<Index> v;
   v.reserve(g.quads.size() * 4);

@@ -144,6 +144,9 @@ std::vector<std::pair<Index, int>> match_hex_faces(const std::vector<Hex>& hexes
 /// a group has none). \throw InvalidMeshError naming the group of a quad that bounds no hex
 std::vector<Index> face_group_owners(const HexMesh& m);
 
+/// The nodes' bounding box (zero for no nodes): lo, hi.
+std::pair<Vec3, Vec3> node_box(const std::vector<Vec3>& nodes);
+
 /// Unique, sorted node indices of a face group.
 std::vector<Index> group_nodes(const FaceGroup& g);
 /// The same with, on a second-order mesh, the mid-edge (and, hex27, mid-face) nodes of its faces.

@@ -1337,14 +1337,7 @@ void write_msh_part(const path& p, const HexMesh& m, const MeshWriteOptions& o, 
   for (int g = 0; g < k; ++g) names.emplace_back(2, g + 1, m.surfaces[static_cast<std::size_t>(g)].name);
   for (int b = 0; b < nb; ++b) names.emplace_back(3, k + 1 + b, part_block_name(m, nb, b));
   w.physical_names(names);
-  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
-  if (!m.nodes.empty()) {
-    lo = hi = m.nodes[0];
-    for (const Vec3& q : m.nodes) {
-      lo = lo.cwiseMin(q);
-      hi = hi.cwiseMax(q);
-    }
-  }
+  const auto [lo, hi] = node_box(m.nodes);
   std::vector<std::pair<int, int>> surfaces, volumes, psurfaces, pvolumes, psurf_phys, pvol_phys;
   for (int g = 0; g < k; ++g) {
     surfaces.emplace_back(g + 1, g + 1);
@@ -1483,14 +1476,7 @@ void write_msh_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, c
   if (vblocks.empty()) names.emplace_back(3, k + 1, m.volume_name.empty() ? "volume" : m.volume_name);
   w.physical_names(names);
   if (o.msh_version == 41) {
-    Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
-    if (!m.nodes.empty()) {
-      lo = hi = m.nodes[0];
-      for (const Vec3& q : m.nodes) {
-        lo = lo.cwiseMin(q);
-        hi = hi.cwiseMax(q);
-      }
-    }
+    const auto [lo, hi] = node_box(m.nodes);
     std::vector<std::pair<int, int>> surfaces, volumes;
     for (int g = 0; g < k; ++g) surfaces.emplace_back(g + 1, g + 1);
     for (const HexBlock& b : vblocks) volumes.emplace_back(vtags[b.id].entity, vtags[b.id].phys);
