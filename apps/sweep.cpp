@@ -394,7 +394,7 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   const MeshFormat format = a.output.empty() ? MeshFormat::msh : format_from_path(out_path);
   if (format == MeshFormat::obj || format == MeshFormat::off || format == MeshFormat::svg)
     throw CliError(
-        fmt::format("cannot write a hex mesh to '{}': use .msh, .vtu, .vtk, .inp or .exo", a.output));
+        fmt::format("cannot write a hex mesh to '{}': use .msh, .vtu, .pvtu, .vtk, .inp or .exo", a.output));
   if (a.msh_version != 22 && a.msh_version != 41)
     throw CliError(fmt::format("--msh-version must be 22 or 41, got {}", a.msh_version));
   if (a.binary && format != MeshFormat::msh) throw CliError("--binary applies to .msh output only");
@@ -514,8 +514,10 @@ void add_sweep_command(CLI::App& app) {
   sub->add_option("SPEC", args->spec, "Sweep spec (JSON), or a CAD file (.step .stp .iges .igs .brep)")
       ->required()
       ->type_name("FILE");
-  sub->add_option("-o,--output", args->output,
-                  "Hex mesh (.msh .vtu .vtk .inp .exo; format by extension); required unless --dry-run")
+  sub->add_option(
+         "-o,--output", args->output,
+         "Hex mesh (.msh .vtu .vtk .inp .exo, or .pvtu: one .vtu piece and its ParaView master; format by "
+         "extension); required unless --dry-run")
       ->type_name("FILE");
   sub->add_flag("--dry-run", args->dry_run,
                 "CAD sweep: print each volume's source, target, linking faces and layers; mesh nothing");
