@@ -88,11 +88,45 @@ std::vector<char*> name_ptrs(std::vector<std::string>& names) {
 /// (map id = that part; no element communication maps: parts meet at nodes). Every id is a local
 /// 1-based one; `number` gives a hex's local Exodus element number.
 void put_nemesis(const ExoFile& exo, const HexMesh& m, const MeshPart& part, const std::vector<int>& number,
-                 int64_t n_node_sets, int64_t n_side_sets) {
+                 const std::vector<std::int64_t>& node_set_totals,
+                 const std::vector<std::int64_t>& side_set_totals) {
   const int id = exo.id();
-  exo.check(ex_put_init_global(id, part.n_global_nodes, part.n_global_hexes, part_block_count(m, part),
-                               n_node_sets, n_side_sets),
+  const int n_blocks = part_block_count(m, part);
+  exo.check(ex_put_init_global(id, part.n_global_nodes, part.n_global_hexes, n_blocks,
+                               static_cast<int64_t>(node_set_totals.size()),
+                               static_cast<int64_t>(side_set_totals.size())),
             "Nemesis global counts");
+  // The global tables: ids are the file's own (blocks: global block + 1; sets: their order, which
+  // every part shares), counts the whole mesh's (MeshPart::totals; zeros when unknown).
+  auto as_int = [&](std::int64_t v) {
+    if (v < 0 || v >= std::numeric_limits<int>::max())
+      throw InvalidInputError(
+          fmt::format("part {}: a global count of {} does not fit this Exodus writer", part.part, v));
+    return static_cast<int>(v);
+  };
+  const bool known = part.totals.block_hexes.size() == static_cast<std::size_t>(n_blocks);
+  std::vector<int> table_ids, counts, df;
+  for (int b = 0; b < n_blocks; ++b) {
+    table_ids.push_back(b + 1);
+    counts.push_back(known ? as_int(part.totals.block_hexes[static_cast<std::size_t>(b)]) : 0);
+  }
+  exo.check(ex_put_eb_info_global(id, table_ids.data(), counts.data()), "Nemesis global block table");
+  for (const std::vector<std::int64_t>* totals : {&node_set_totals, &side_set_totals}) {
+    if (totals->empty()) continue;
+    table_ids.clear();
+    counts.clear();
+    for (std::size_t k = 0; k < totals->size(); ++k) {
+      table_ids.push_back(static_cast<int>(k) + 1);
+      counts.push_back(as_int((*totals)[k]));
+    }
+    df.assign(table_ids.size(), 0);
+    if (totals == &node_set_totals)
+      exo.check(ex_put_ns_param_global(id, table_ids.data(), counts.data(), df.data()),
+                "Nemesis global node sets");
+    else
+      exo.check(ex_put_ss_param_global(id, table_ids.data(), counts.data(), df.data()),
+                "Nemesis global side sets");
+  }
   std::vector<char> border(m.nodes.size(), 0);
   std::map<int, std::vector<int> > cmaps;  // other part -> its shared nodes (1-based, sorted)
   for (const auto& [v, other] : part.shared_nodes) {
@@ -168,11 +202,17 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, c
   struct NSet {
     std::string name;
     std::vector<int> nodes;
+    std::int64_t total = 0;  // nodes in the whole mesh's set (a part's Nemesis table)
   };
   std::vector<NSet> nsets;
   std::set<std::string> ns_names;
+  const MeshPart::Totals* totals = part && part->totals.node_set_nodes.size() == m.node_sets.size() &&
+                                           part->totals.surface_faces.size() == m.surfaces.size() &&
+                                           part->totals.surface_nodes.size() == m.surfaces.size()
+                                       ? &part->totals
+                                       : nullptr;
   for (const NodeGroup& s : m.node_sets) {
-    NSet n{s.name, {}};
+    NSet n{s.name, {}, totals ? totals->node_set_nodes[nsets.size()] : 0};
     std::vector<Index> v(s.nodes);
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
@@ -201,7 +241,7 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, c
     }
     ssets.push_back(std::move(s));
     if (!ns_names.count(g.name)) {
-      NSet n{g.name, {}};
+      NSet n{g.name, {}, totals ? totals->surface_nodes[ssets.size() - 1] : 0};
       for (Index i : group_nodes(m, g)) n.nodes.push_back(i + 1);
       nsets.push_back(std::move(n));
     }
@@ -223,9 +263,12 @@ void write_exo_hex(const path& p, const HexMesh& m, const MeshWriteOptions& o, c
       ex_put_init(id, "rigidsweep hex mesh", 3, m.n_nodes(), m.n_hexes(), static_cast<int64_t>(blocks.size()),
                   static_cast<int64_t>(nsets.size()), static_cast<int64_t>(ssets.size())),
       "init");
-  if (part)
-    put_nemesis(exo, m, *part, number, static_cast<int64_t>(nsets.size()),
-                static_cast<int64_t>(ssets.size()));
+  if (part) {
+    std::vector<std::int64_t> ns_totals, ss_totals;
+    for (const NSet& n : nsets) ns_totals.push_back(n.total);
+    for (std::size_t g = 0; g < ssets.size(); ++g) ss_totals.push_back(totals ? totals->surface_faces[g] : 0);
+    put_nemesis(exo, m, *part, number, ns_totals, ss_totals);
+  }
   std::vector<double> x(m.nodes.size()), y(m.nodes.size()), z(m.nodes.size());
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
     x[i] = m.nodes[i].x();

@@ -72,6 +72,30 @@ std::vector<std::pair<Index, int>> group_sides(const HexMesh& m, const FaceGroup
 
 // ---- split_mesh ---------------------------------------------------------------------------------
 
+MeshPart::Totals whole_mesh_totals(const HexMesh& mesh, int n_blocks) {
+  MeshPart::Totals t;
+  t.block_hexes.assign(static_cast<std::size_t>(std::max(n_blocks, 1)), 0);
+  for (std::size_t e = 0; e < mesh.hexes.size(); ++e) {
+    const Index b = mesh.block.empty() ? 0 : mesh.block[e];
+    if (b < 0 || static_cast<std::size_t>(b) >= t.block_hexes.size())
+      throw InvalidInputError(
+          fmt::format("hex {} has block {}, outside 0..{}", e, b, t.block_hexes.size() - 1));
+    ++t.block_hexes[static_cast<std::size_t>(b)];
+  }
+  for (const FaceGroup& g : mesh.surfaces) {
+    t.surface_faces.push_back(static_cast<std::int64_t>(g.quads.size()));
+    t.surface_nodes.push_back(static_cast<std::int64_t>(io_detail::group_nodes(mesh, g).size()));
+  }
+  for (const NodeGroup& s : mesh.node_sets) {
+    std::vector<Index> v;
+    for (Index i : s.nodes)
+      if (i >= 0 && i < mesh.n_nodes()) v.push_back(i);
+    std::sort(v.begin(), v.end());
+    t.node_set_nodes.push_back(static_cast<std::int64_t>(std::unique(v.begin(), v.end()) - v.begin()));
+  }
+  return t;
+}
+
 std::vector<MeshPart> split_mesh(const HexMesh& mesh, std::span<const int> part_of_hex, int n_parts) {
   if (n_parts < 1) throw InvalidInputError(fmt::format("split_mesh: {} parts (at least 1)", n_parts));
   if (part_of_hex.size() != mesh.hexes.size())
@@ -106,6 +130,7 @@ std::vector<MeshPart> split_mesh(const HexMesh& mesh, std::span<const int> part_
   std::vector<std::vector<std::pair<Index, int>>> sides;
   for (const FaceGroup& g : mesh.surfaces) sides.push_back(group_sides(mesh, g));
 
+  const MeshPart::Totals totals = whole_mesh_totals(mesh, n_blocks);
   std::vector<MeshPart> parts(static_cast<std::size_t>(n_parts));
   std::vector<Index> local(n_nodes, -1);
   std::vector<Index> local_hex(mesh.hexes.size(), -1);
@@ -116,6 +141,7 @@ std::vector<MeshPart> split_mesh(const HexMesh& mesh, std::span<const int> part_
     part.n_global_nodes = static_cast<std::int64_t>(n_nodes);
     part.n_global_hexes = static_cast<std::int64_t>(mesh.hexes.size());
     part.n_global_blocks = n_blocks;
+    part.totals = totals;
     HexMesh& m = part.mesh;
     m.nodes_per_hex = mesh.nodes_per_hex;
     m.block_names = mesh.block_names;

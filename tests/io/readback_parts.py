@@ -12,8 +12,9 @@ unpartitioned full.msh and the pieces. Each mode checks what that reader sees ag
           physical groups keep their names, every piece is a partition entity of its parent.
   meshio  meshio reads every .vtu and ASCII .msh piece (and every Exodus piece when built) with
           the part's counts and groups.
-  netcdf  the Nemesis variables of every parts.exo.3.r: global counts, node / element number maps
-          (global id + 1), internal / border maps and the node communication maps (shared nodes).
+  netcdf  the Nemesis variables of every parts.exo.3.r: global counts, the global block / node-set /
+          side-set tables (against the pieces' own blocks and sets added up), node / element number
+          maps (global id + 1), internal / border maps and the node communication maps (shared nodes).
 Exit 77 (skipped) when the reader's module is missing.
 """
 import json
@@ -192,6 +193,31 @@ def run_netcdf(folder, spec):
         print("python3-netcdf4 missing: skipped")
         return SKIP
     n = spec["n_parts"]
+    # The global tables, counted independently from what the pieces hold: block sizes and side-set
+    # sizes summed over the pieces, node sets as the union of their global node ids.
+    blk_count, ss_count, ns_nodes, tables = {}, {}, {}, []
+    for p in spec["parts"]:
+        d = netCDF4.Dataset(os.path.join(folder, p["files"]["exo"]))
+        dims = {k: len(v) for k, v in d.dimensions.items()}
+        var = lambda k: d.variables[k][:].tolist() if k in d.variables else []
+        nmap = var("node_num_map")
+        for k, b in enumerate(var("eb_prop1")):
+            blk_count[b] = blk_count.get(b, 0) + dims.get(f"num_el_in_blk{k + 1}", 0)
+        for k, sid in enumerate(var("ss_prop1")):
+            ss_count[sid] = ss_count.get(sid, 0) + dims.get(f"num_side_ss{k + 1}", 0)
+        for k, sid in enumerate(var("ns_prop1")):
+            ns_nodes.setdefault(sid, set()).update(nmap[v - 1] for v in var(f"node_ns{k + 1}"))
+        tables.append({key: var(key) for key in ("el_blk_ids_global", "el_blk_cnt_global", "ns_ids_global",
+                                                 "ns_node_cnt_global", "ss_ids_global", "ss_side_cnt_global")})
+        d.close()
+    want = {"el_blk_ids_global": sorted(blk_count), "el_blk_cnt_global": [blk_count[b] for b in sorted(blk_count)],
+            "ns_ids_global": sorted(ns_nodes), "ns_node_cnt_global": [len(ns_nodes[k]) for k in sorted(ns_nodes)],
+            "ss_ids_global": sorted(ss_count), "ss_side_cnt_global": [ss_count[k] for k in sorted(ss_count)]}
+    check(len(want["el_blk_ids_global"]) == len(spec["blocks"]), f"the pieces hold blocks {sorted(blk_count)}")
+    check(sum(want["el_blk_cnt_global"]) == spec["n_hexes"], "the pieces' blocks do not hold every hex")
+    for r, t in enumerate(tables):
+        for key, value in want.items():
+            check(t[key] == value, f"parts.exo.{n}.{r}: {key} {t[key]}, the pieces together give {value}")
     for r, p in enumerate(spec["parts"]):
         f = p["files"]["exo"]
         check(f == f"parts.exo.{n}.{r}", f"Nemesis name {f}")
@@ -225,7 +251,7 @@ def run_netcdf(folder, spec):
         for v, other in p["shared"]:
             glob.append((p["global_node"][v], r, other))
     check(all((g, o, r) in set(glob) for g, r, o in glob), "shared nodes are not symmetric")
-    print(f"parts.exo.{n}.*: Nemesis global counts, maps and communication maps agree with split_mesh: ok")
+    print(f"parts.exo.{n}.*: Nemesis global counts and tables, maps and communication maps agree with split_mesh: ok")
     return 0
 
 

@@ -27,7 +27,19 @@ struct MeshPart {
   /// mesh.block_names or the largest local block id. Keeps MSH entity and Exodus block ids the same
   /// in every part.
   int n_global_blocks = 0;
+  /// The whole mesh's sizes for Nemesis' global tables (`whole_mesh_totals()`); empty vectors when
+  /// unknown, and those tables then hold zeros.
+  struct Totals {
+    std::vector<std::int64_t> block_hexes;     ///< per block id 0..n_global_blocks-1
+    std::vector<std::int64_t> surface_faces;   ///< per face group (mesh.surfaces' order)
+    std::vector<std::int64_t> surface_nodes;   ///< per face group: its nodes (group_nodes, mid nodes too)
+    std::vector<std::int64_t> node_set_nodes;  ///< per node set (mesh.node_sets' order), distinct nodes
+  } totals;
 };
+
+/// The sizes a part's `totals` should hold, counted on the whole mesh (split_mesh() fills them; a
+/// writer that never holds the whole mesh sums the parts' own counts where parts share no node).
+MeshPart::Totals whole_mesh_totals(const HexMesh& mesh, int n_blocks);
 
 /// Serial helper (tests, and a one-process partitioned write): splits a mesh by a per-hex part id.
 /// A part's local nodes are those its hexes use, in increasing global order; its hexes keep the
