@@ -2,8 +2,10 @@
 // (apps/serve_session.hpp) on a 4:1 triangle bar: the handle set is made once (one factorisation),
 // then the right end is dragged along the 90° bend in small steps, each update a warm-started,
 // bounded solve plus the JSON answer the page gets; finally the release solve to convergence.
-//   bench_serve_drag [N [STEPS [ITERATIONS [BUDGET_MS]]]]
-//   (vertices, default 20000; drag steps, default 60; the drag bounds, default the server's)
+//   bench_serve_drag [N [STEPS [ITERATIONS [BUDGET_MS [SETTLE_SOLVERS]]]]]
+//   (vertices, default 20000; drag steps, default 60; the drag bounds, default the server's;
+//   SETTLE_SOLVERS a comma-separated list of solvers for the release solve, e.g. local-global,newton:
+//   the end-group case runs once per solver, side by side; the settle time includes the switch)
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -11,6 +13,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "../apps/serve_session.hpp"
@@ -54,6 +58,9 @@ std::vector<Vec2> bent_targets(const PolyMesh2& bar, const std::vector<Index>& h
 
 double iteration_ms = 0.0, solve_pair_ms = 0.0;  // of the last settle
 
+// The settle's solver (DeformOptions::solver) when given; the drag updates keep the session's.
+std::optional<Solver> settle_solver;
+
 void run(const char* label, serve::DeformSession& s, const PolyMesh2& bar, int steps) {
   const std::vector<Index> handles = s.handles();
   std::vector<double> update_ms, json_ms;
@@ -75,6 +82,11 @@ void run(const char* label, serve::DeformSession& s, const PolyMesh2& bar, int s
   }
   const int refactored = s.factorizations() - factor_before;
   const auto t0 = Clock::now();
+  if (settle_solver) {
+    DeformOptions o = s.options();
+    o.solver = *settle_solver;
+    s.set_options(o);
+  }
   const DeformResult settled = s.settle();
   const double settle_ms = ms_since(t0);
   iteration_ms = settled.iterations > 0 ? settled.solve_seconds * 1e3 / settled.iterations : 0.0;
@@ -102,8 +114,19 @@ int main(int argc, char** argv) {
              "med ms", "p90 ms", "max ms", "json ms", "iters", "inv.upd", "refac", "settle ms", "iters",
              "inv");
 
+  std::vector<std::optional<Solver>> solvers{std::nullopt};
+  if (argc > 5) {
+    solvers.clear();
+    std::string list = argv[5];
+    for (std::size_t at = 0; at <= list.size();) {
+      const std::size_t comma = std::min(list.find(',', at), list.size());
+      solvers.push_back(parse_solver(list.substr(at, comma - at)));
+      at = comma + 1;
+    }
+  }
   // The end groups (what a box selection on each end makes).
-  {
+  for (const std::optional<Solver>& solver : solvers) {
+    settle_solver = solver;
     serve::DeformSession s(bar, "bar");
     s.drag_settings() = drag;
     std::vector<Index> ends;
@@ -115,7 +138,8 @@ int main(int argc, char** argv) {
     s.set_handles(ends);
     fmt::print("  (handle set of {} vertices: {:.1f} ms including the factorisation)\n", ends.size(),
                ms_since(t0));
-    run("end groups, bend 90°", s, bar, steps);
+    run(solver ? fmt::format("end groups 90°, {}", to_string(*solver)).c_str() : "end groups, bend 90°", s,
+        bar, steps);
     fmt::print("  (settle: {:.2f} ms per iteration, of which {:.2f} ms one triangular solve pair)\n",
                iteration_ms, solve_pair_ms);
   }
