@@ -22,7 +22,10 @@ if(PkgConfig_FOUND)
 endif()
 if(HTTPLIB_FOUND)
   set(web ${PROJECT_SOURCE_DIR}/web)
-  set(three ${web}/node_modules/three)
+  # three.js from Debian's libjs-three (r111, MIT): OrbitControls imports
+  # ../../../build/three.module.js, so both are served under /vendor/three/ as in the package.
+  set(RIGIDSWEEP_THREE_DIR /usr/share/javascript/three CACHE PATH "three.js (Debian's libjs-three) for `rigidsweep serve`")
+  set(three ${RIGIDSWEEP_THREE_DIR})
   # url | mime | file
   set(assets
     "/|text/html|${web}/index.html"
@@ -30,15 +33,13 @@ if(HTTPLIB_FOUND)
     "/sweep.js|text/javascript|${web}/sweep.js"
     "/cad.js|text/javascript|${web}/cad.js")
   set(RIGIDSWEEP_SERVE_THREE 0)
-  if(EXISTS ${three}/build/three.module.js AND EXISTS ${three}/build/three.core.js
-     AND EXISTS ${three}/examples/jsm/controls/OrbitControls.js)
+  if(EXISTS ${three}/build/three.module.js AND EXISTS ${three}/examples/jsm/controls/OrbitControls.js)
     set(RIGIDSWEEP_SERVE_THREE 1)
     list(APPEND assets
-      "/vendor/three.module.js|text/javascript|${three}/build/three.module.js"
-      "/vendor/three.core.js|text/javascript|${three}/build/three.core.js"
-      "/vendor/OrbitControls.js|text/javascript|${three}/examples/jsm/controls/OrbitControls.js")
+      "/vendor/three/build/three.module.js|text/javascript|${three}/build/three.module.js"
+      "/vendor/three/examples/jsm/controls/OrbitControls.js|text/javascript|${three}/examples/jsm/controls/OrbitControls.js")
   else()
-    message(STATUS "web/node_modules/three not found (run scripts/deps): `rigidsweep serve` is built without the 3-D view")
+    message(STATUS "three.js not found in ${three} (apt-get install libjs-three): `rigidsweep serve` is built without the 3-D view")
   endif()
   # The bytes go in with the assembler's .incbin: fast to build for megabytes of JavaScript.
   set(asm "")

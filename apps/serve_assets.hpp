@@ -7,14 +7,14 @@
 namespace rigidsweep::cli {
 
 struct ServeAsset {
-  const char* url;  ///< "/", "/app.js", "/vendor/three.module.js", ...
+  const char* url;  ///< "/", "/app.js", "/vendor/three/build/three.module.js", ...
   const char* mime;
   const char* data;
   std::size_t size;
 };
 
 std::span<const ServeAsset> serve_assets();
-/// Whether three.js was found (web/node_modules) when the build was configured.
+/// Whether three.js (Debian's libjs-three) was found when the build was configured.
 bool serve_has_three();
 
 }  // namespace rigidsweep::cli

@@ -2,7 +2,7 @@
 // view is a 2-D canvas; the sweep view (sweep.js, three.js) is loaded only when a sweep is opened.
 const $ = (id) => document.getElementById(id);
 
-// State the browser test reads (tests/serve/e2e.mjs).
+// State the browser test reads (tests/serve/e2e_test.py).
 const rs = (window.rigidsweep = {
   info: null, mesh: null, state: null, lastTargets: null, lastError: null, updates: 0, sweep: null, cad: null,
   idle: () => chain,

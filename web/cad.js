@@ -84,7 +84,7 @@ export async function showCadView(data, haveThree) {
     return state;
   }
   const THREE = await import('three');
-  const { OrbitControls } = await import('/vendor/OrbitControls.js');
+  const { OrbitControls } = await import('/vendor/three/examples/jsm/controls/OrbitControls.js');
   const holder = $('cad-canvas-holder');
   holder.innerHTML = '';
   let renderer;
@@ -100,8 +100,10 @@ export async function showCadView(data, haveThree) {
   holder.appendChild(renderer.domElement);
   const world = new THREE.Scene();
   world.background = new THREE.Color(0xffffff);
-  world.add(new THREE.AmbientLight(0xffffff, 0.9));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+  // r111's legacy lighting, no output encoding: colour x (ambient + sun x cos), which puts a face
+  // seen head-on at 0.9 of its colour and one seen edge-on at 0.57 (docs/SERVE.md, "three.js").
+  world.add(new THREE.AmbientLight(0xffffff, 0.57));
+  const sun = new THREE.DirectionalLight(0xffffff, 0.33);
   world.add(sun);
 
   const lo = data.bbox.min, hi = data.bbox.max;

@@ -81,7 +81,7 @@ export async function showSweepView(data, haveThree) {
     return state;
   }
   const THREE = await import('three');
-  const { OrbitControls } = await import('/vendor/OrbitControls.js');
+  const { OrbitControls } = await import('/vendor/three/examples/jsm/controls/OrbitControls.js');
   const holder = $('sweep-canvas-holder');
   holder.innerHTML = '';
   let renderer;
@@ -97,8 +97,10 @@ export async function showSweepView(data, haveThree) {
   holder.appendChild(renderer.domElement);
   const world = new THREE.Scene();
   world.background = new THREE.Color(0xffffff);
-  world.add(new THREE.AmbientLight(0xffffff, 0.9));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+  // r111's legacy lighting, no output encoding: colour x (ambient + sun x cos), which puts a face
+  // seen head-on at 0.9 of its colour and one seen edge-on at 0.57 (docs/SERVE.md, "three.js").
+  world.add(new THREE.AmbientLight(0xffffff, 0.57));
+  const sun = new THREE.DirectionalLight(0xffffff, 0.33);
   world.add(sun);
 
   // Centre the coordinates (float32 on the GPU).
@@ -156,7 +158,7 @@ export async function showSweepView(data, haveThree) {
     g.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
     g.computeVertexNormals();
     groups.faces = new THREE.Mesh(g, new THREE.MeshLambertMaterial({
-      vertexColors: true, side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: 1, polygonOffsetUnits: 1,
+      vertexColors: THREE.VertexColors, side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: 1, polygonOffsetUnits: 1,
     }));
     world.add(groups.faces);
     const e = new THREE.BufferGeometry();

@@ -1,7 +1,7 @@
 # `rigidsweep serve` (docs/SERVE.md): API tests (Python, urllib) and the browser end-to-end test
-# (node + playwright-core from web/node_modules driving Debian's chromium). Both need a CLI built
-# with cpp-httplib; the browser test skips itself (77) without playwright-core, chromium or the
-# 3-D view. Screenshots: ${CMAKE_CURRENT_BINARY_DIR}/artifacts.
+# (Debian's python3-selenium driving Debian's chromium through chromium-driver). Both need a CLI
+# built with cpp-httplib; the browser test skips itself (77) without selenium, chromium,
+# chromedriver or the 3-D view. Screenshots: ${CMAKE_CURRENT_BINARY_DIR}/artifacts.
 if(TARGET test_serve)
   target_include_directories(test_serve PRIVATE ${PROJECT_SOURCE_DIR}/apps)
   target_link_libraries(test_serve PRIVATE nlohmann_json::nlohmann_json)
@@ -26,12 +26,7 @@ add_test(NAME serve.settle_untangle
           --work ${CMAKE_CURRENT_BINARY_DIR}/settle_untangle_work)
 set_tests_properties(serve.settle_untangle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS cli)
 
-find_program(RIGIDSWEEP_NODE node)
-if(RIGIDSWEEP_NODE)
-  add_test(NAME serve.e2e
-    COMMAND ${RIGIDSWEEP_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --cli $<TARGET_FILE:rigidsweep_cli>
-            --source ${PROJECT_SOURCE_DIR} --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-  set_tests_properties(serve.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli RUN_SERIAL TRUE)
-else()
-  message(STATUS "node not found: the browser test of `rigidsweep serve` is not registered")
-endif()
+add_test(NAME serve.e2e
+  COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_test.py --cli $<TARGET_FILE:rigidsweep_cli>
+          --source ${PROJECT_SOURCE_DIR} --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
+set_tests_properties(serve.e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli RUN_SERIAL TRUE)
