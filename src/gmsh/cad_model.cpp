@@ -8,8 +8,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstddef>
+#include <map>
 #include <rigidsweep/error.hpp>
 #include <set>
+#include <vector>
 
 #include "gmsh_session.hpp"
 
@@ -75,36 +78,95 @@ void import_model(const CadSweepSpec& spec, GmshClock& clock) {
                           spec.file, any.size()));
   }
   if (volumes.size() < 2) return;
-  // A STEP assembly keeps each solid's own faces: fragment makes touching volumes share them.
-  // The names survive through the fragment's map from input to output volumes.
-  std::map<int, std::string> name_of;
-  for (const auto& [d, v] : volumes) {
-    std::string n;
-    gmsh::model::getEntityName(3, v, n);
-    name_of[v] = n;
+  // A STEP assembly keeps each solid's own faces: fragment makes touching volumes share them. Only
+  // volumes whose boxes touch can share anything, so each cluster is fragmented on its own (one
+  // fragment of everything grew faster than the volume count; docs/CAD_SWEEP.md, "Reading the
+  // geometry"). The names survive through each fragment's map from input to output volumes.
+  double xmin, ymin, zmin, xmax, ymax, zmax;
+  gmsh::model::getBoundingBox(-1, -1, xmin, ymin, zmin, xmax, ymax, zmax);
+  const double size = std::sqrt((xmax - xmin) * (xmax - xmin) + (ymax - ymin) * (ymax - ymin) +
+                                (zmax - zmin) * (zmax - zmin));
+  std::vector<Box3> boxes(volumes.size());
+  for (std::size_t i = 0; i < volumes.size(); ++i) {
+    Box3& b = boxes[i];
+    gmsh::model::getBoundingBox(3, volumes[i].second, b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]);
   }
-  gmsh::vectorpair object{volumes.front()}, tool(volumes.begin() + 1, volumes.end()), out;
-  std::vector<gmsh::vectorpair> map;
+  // 10x the topology's tolerance (read_topology): OCC's boxes enclose the shape with its tolerance,
+  // so a larger margin only joins more clusters, which costs time, never correctness.
+  const std::vector<std::vector<std::size_t>> clusters = touching_clusters(boxes, 1e-5 * size);
+  std::map<int, std::string> names;  // output volume -> name
   try {
-    clock.time([&] {
-      gmsh::model::occ::fragment(object, tool, out, map);
-      gmsh::model::occ::synchronize();
-    });
+    for (const std::vector<std::size_t>& cluster : clusters) {
+      if (cluster.size() < 2) continue;
+      gmsh::vectorpair object{volumes[cluster.front()]}, tool, out;
+      for (std::size_t k = 1; k < cluster.size(); ++k) tool.push_back(volumes[cluster[k]]);
+      std::map<int, std::string> name_of;
+      for (std::size_t i : cluster) {
+        std::string n;
+        gmsh::model::getEntityName(3, volumes[i].second, n);
+        name_of[volumes[i].second] = n;
+      }
+      std::vector<gmsh::vectorpair> map;
+      clock.time([&] { gmsh::model::occ::fragment(object, tool, out, map); });
+      std::map<int, std::pair<std::size_t, std::string>> best;  // output volume -> (pieces, name)
+      for (std::size_t k = 0; k < cluster.size() && k < map.size(); ++k) {
+        const std::string& n = name_of[volumes[cluster[k]].second];
+        for (const auto& [d, v] : map[k]) {
+          if (d != 3) continue;
+          auto it = best.find(v);
+          if (it == best.end() || map[k].size() < it->second.first) best[v] = {map[k].size(), n};
+        }
+      }
+      for (const auto& [v, p] : best) names[v] = p.second;
+    }
+    clock.time([&] { gmsh::model::occ::synchronize(); });
   } catch (const std::string& e) {
     throw InvalidInputError(
         fmt::format("{}: making the volumes conformal (fragment) failed: {}", spec.file, e));
   }
-  std::map<int, std::pair<std::size_t, std::string>> best;  // output volume -> (pieces, name)
-  for (std::size_t i = 0; i < volumes.size() && i < map.size(); ++i) {
-    const std::string& n = name_of[volumes[i].second];
-    for (const auto& [d, v] : map[i]) {
-      if (d != 3) continue;
-      auto it = best.find(v);
-      if (it == best.end() || map[i].size() < it->second.first) best[v] = {map[i].size(), n};
+  for (const auto& [v, n] : names)
+    if (!n.empty()) gmsh::model::setEntityName(3, v, n);
+}
+
+std::vector<std::vector<std::size_t>> touching_clusters(const std::vector<Box3>& boxes, double tol) {
+  // Sweep and prune along x, then union-find: near linear when few boxes overlap in x at once.
+  const std::size_t n = boxes.size();
+  std::vector<std::size_t> order(n), parent(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = parent[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return boxes[a].lo[0] != boxes[b].lo[0] ? boxes[a].lo[0] < boxes[b].lo[0] : a < b;
+  });
+  auto find = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  std::vector<std::size_t> active;
+  for (std::size_t i : order) {
+    const Box3& b = boxes[i];
+    std::erase_if(active, [&](std::size_t j) { return boxes[j].hi[0] < b.lo[0] - tol; });
+    for (std::size_t j : active) {
+      const Box3& c = boxes[j];
+      bool touch = true;
+      for (int k = 0; k < 3 && touch; ++k) touch = c.lo[k] <= b.hi[k] + tol && b.lo[k] <= c.hi[k] + tol;
+      if (touch) {
+        const std::size_t ri = find(i), rj = find(j);
+        parent[std::max(ri, rj)] = std::min(ri, rj);
+      }
     }
+    active.push_back(i);
   }
-  for (const auto& [v, p] : best)
-    if (!p.second.empty()) gmsh::model::setEntityName(3, v, p.second);
+  // Clusters in the order of their first box, each in the boxes' order (what the fragment is given).
+  std::vector<std::vector<std::size_t>> out;
+  std::vector<std::size_t> slot(n, n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t r = find(i);
+    if (slot[r] == n) {
+      slot[r] = out.size();
+      out.emplace_back();
+    }
+    out[slot[r]].push_back(i);
+  }
+  return out;
 }
 
 CadTopology read_topology(const std::string& file, GmshClock& clock) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <rigidsweep/sweep/cad.hpp>
 #include <string>
+#include <vector>
 
 #include "util/stopwatch.hpp"
 
@@ -25,8 +26,19 @@ std::string lower_extension(const std::filesystem::path& p);
 /// The last part of a Gmsh entity label ("Shapes/.../rod" -> "rod"); "" for OCC's placeholders.
 std::string leaf_name(const std::string& label);
 
-/// Imports spec.file into a new model and, with several volumes, fragments them so that touching
-/// volumes share faces (keeping the volumes' names). \throw IoError, InvalidInputError
+/// An axis-aligned box (a volume's bounding box).
+struct Box3 {
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+};
+
+/// The boxes joined where they overlap or come within tol of each other (face, edge or corner
+/// contact all join), transitively. \returns the clusters (indices into boxes, ascending), in the
+/// order of their smallest index.
+std::vector<std::vector<std::size_t>> touching_clusters(const std::vector<Box3>& boxes, double tol);
+
+/// Imports spec.file into a new model and, with several volumes, fragments each cluster of volumes
+/// whose boxes touch (touching_clusters), so that touching volumes share faces (keeping the
+/// volumes' names). \throw IoError, InvalidInputError
 void import_model(const CadSweepSpec& spec, GmshClock& clock);
 
 /// The volumes, faces (loops chained from the curves' end points) and curves of the current model.
