@@ -36,6 +36,7 @@ void bind_cad_flags(const CLI::App& sub, const CadFlags& f, CadSweepSpec& spec) 
     spec.untangle.shape_optimize = false;
   }
   if (f.no_slide) spec.shape.options.slide_boundary = false;
+  if (f.no_names) spec.read_names = false;
   if (given("--layers")) {
     if (f.layers < 1) throw CliError(fmt::format("--layers must be at least 1, got {}", f.layers));
     spec.layers = f.layers;
@@ -63,6 +64,10 @@ void add_cad_flags(CLI::App& sub, CadFlags& f) {
       ->group(group);
   sub.add_flag("--no-optimize", f.no_optimize, "Skip every shape optimisation")->group(group);
   sub.add_flag("--no-slide", f.no_slide, "Keep the end faces' boundary nodes in place")->group(group);
+  sub.add_flag("--no-cad-names", f.no_names,
+               "Name the volumes volume_<tag> instead of reading the file's names: a large STEP assembly "
+               "reads many times faster (Gmsh's label read grows as the square of the solids)")
+      ->group(group);
   const auto out_group = "Output";
   sub.add_option("--order", f.order, "Element order: 1 (hex8) or 2 (hex20 unless --element says hex27)")
       ->group(out_group);

@@ -17,6 +17,7 @@ struct CadFlags {
   double size = 0.0;
   bool no_optimize = false;
   bool no_slide = false;
+  bool no_names = false;
   int order = 1;
   std::string element;
 };

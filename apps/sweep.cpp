@@ -46,6 +46,7 @@ struct SweepArgs {
   bool dry_run = false;
   bool no_optimize = false;
   bool no_slide = false;
+  bool no_cad_names = false;
   bool stream = false;
   int order = 1;
   std::string element;
@@ -265,8 +266,8 @@ void run_cad_sweep(const CLI::App& sub, const SweepArgs& a, const fs::path& spec
     throw CliError("--stream applies to a spec with a path (one volume), not to a CAD sweep; drop --stream");
   // The CAD flags are bound as rigidsweep-mpi binds them (apps/cad_cli.cpp).
   bind_cad_flags(sub,
-                 CadFlags{a.projection, a.layers_method, a.layers, a.size, a.no_optimize, a.no_slide, a.order,
-                          a.element},
+                 CadFlags{a.projection, a.layers_method, a.layers, a.size, a.no_optimize, a.no_slide,
+                          a.no_cad_names, a.order, a.element},
                  spec);
   const double read_seconds = read_clock.seconds();
 #ifndef RIGIDSWEEP_HAVE_GMSH
@@ -428,6 +429,8 @@ void run_sweep(const CLI::App& sub, const SweepArgs& a) {
   if (a.dry_run)
     throw CliError("--dry-run applies to a CAD sweep (a .step file, or a spec with \"geometry\")");
   if (given_size(sub)) throw CliError("--size applies to a CAD sweep; a spec's source has its own \"size\"");
+  if (a.no_cad_names)
+    throw CliError("--no-cad-names applies to a CAD sweep (a .step file, or a spec with \"geometry\")");
 
   // ---- inputs -------------------------------------------------------------------------------------
   const Stopwatch read_clock;
@@ -543,6 +546,11 @@ void add_sweep_command(CLI::App& app) {
          "--no-slide", args->no_slide,
          "Keep the end face's boundary nodes where the correspondence put them instead of letting them "
          "slide along the target outline (\"shape\": {\"slide_boundary\": false})")
+      ->group(group);
+  sub->add_flag("--no-cad-names", args->no_cad_names,
+                "CAD sweep: name the volumes volume_<tag> instead of reading the file's names; a large STEP "
+                "assembly reads many times faster (Gmsh's label read grows as the square of the solids; the "
+                "spec's \"geometry\": {\"names\": false})")
       ->group(group);
   const auto out_group = "Output";
   sub->add_option("--order", args->order,

@@ -593,12 +593,13 @@ CadSweepSpec parse_cad_sweep_spec(std::string_view json_text, const std::string&
   CadSweepSpec s;
   if (root.contains("description")) (void)r.get_string(root["description"], "/description");
   const Json& g = root["geometry"];
-  r.expect_object(g, "/geometry", {"file"});
+  r.expect_object(g, "/geometry", {"file", "names"});
   if (!g.contains("file")) r.fail("/geometry", "missing key \"file\" (a .step, .iges or .brep file)");
   std::filesystem::path file = r.get_string(g["file"], "/geometry/file");
   if (file.empty()) r.fail("/geometry/file", "the file name is empty");
   if (file.is_relative()) file = base_dir / file;
   s.file = file.string();
+  if (g.contains("names")) s.read_names = r.get_bool(g["names"], "/geometry/names");
   if (root.contains("size")) {
     s.size = r.get_double(root["size"], "/size");
     if (!(s.size > 0.0)) r.fail("/size", fmt::format("must be a positive element size, got {}", s.size));

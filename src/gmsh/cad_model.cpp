@@ -56,6 +56,7 @@ void import_model(const CadSweepSpec& spec, GmshClock& clock) {
     CapturedStdout captured;
     try {
       clock.time([&] {
+        gmsh::option::setNumber("Geometry.OCCImportLabels", spec.read_names ? 1 : 0);
         gmsh::model::occ::importShapes(spec.file, shapes, /*highestDimOnly=*/true);
         gmsh::model::occ::synchronize();
       });

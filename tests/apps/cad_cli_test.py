@@ -219,6 +219,43 @@ for _stem in ASSEMBLIES:
     CASES[f"volume_groups_{_stem}"] = (lambda s: lambda ctx: volume_groups(ctx, s))(_stem)
 
 
+@case
+def no_cad_names(ctx):
+    """--no-cad-names (and "geometry": {"names": false}): the same classification and the same mesh,
+    node for node and hex for hex, with the volumes named volume_<tag>; refused for a planar spec."""
+    import numpy as np
+    if not have_gmsh_module(ctx):
+        return SKIP
+    named, rn = sweep_example(ctx, "pin_array")
+    os.rename(named, ctx.path("named.msh"))
+    plain, rp = sweep_example(ctx, "pin_array", extra=("--no-cad-names",))
+    ca, cb = rn["classification"], rp["classification"]
+    check(len(ca["volumes"]) == len(cb["volumes"]) == 12, "pin_array: 12 volumes")
+    for a, b in zip(ca["volumes"], cb["volumes"]):
+        check(b["name"] == f"volume_{a['volume']}", f"without names, volume {a['volume']} is '{b['name']}'")
+        check(not a["name"].startswith("volume_"), f"with names, volume {a['volume']} is '{a['name']}'")
+        for k in ("volume", "source", "target", "linking", "layers"):
+            check(a[k] == b[k], f"volume {a['volume']}: {k} {a[k]} with names, {b[k]} without")
+    ma, mb = read_meshio(ctx.path("named.msh")), read_meshio(plain)
+    check(np.array_equal(ma.points, mb.points), "the nodes differ without names")
+    ha = np.concatenate([c.data for c in ma.cells if c.type == "hexahedron"])
+    hb = np.concatenate([c.data for c in mb.cells if c.type == "hexahedron"])
+    check(np.array_equal(ha, hb), "the hexes differ without names")
+    names = {v["name"] for v in cb["volumes"]}
+    check(names <= set(mb.cell_sets), f"meshio's cell sets {sorted(mb.cell_sets)} lack {sorted(names)}")
+    # The spec's key does the same; a planar spec refuses the flag.
+    ctx.write("spec.json", json.dumps({"geometry": {"file": ctx.cad("pin_array"), "names": False}}))
+    rc, out, err = ctx.run("sweep", "spec.json", "--dry-run")
+    check(rc == 0 and "'volume_1'" in out, f"spec with names false: exit {rc}: {out[:300]} {err}")
+    ctx.write("bad.json", json.dumps({"geometry": {"file": ctx.cad("pin_array"), "names": "no"}}))
+    rc, out, err = ctx.run("sweep", "bad.json", "--dry-run")
+    check(rc == 1 and "geometry.names" in err, f"names: \"no\": exit {rc}: {err}")
+    planar = os.path.join(ctx.examples, "sweep_circle_to_square.json")
+    rc, out, err = ctx.run("sweep", planar, "-o", ctx.path("p.msh"), "--no-cad-names")
+    check(rc == 1 and "--no-cad-names" in err, f"planar spec with --no-cad-names: exit {rc}: {err}")
+    return 0
+
+
 # ---- bad input ----------------------------------------------------------------------------------
 def expect_failure(ctx, args, code, *messages):
     """Runs into the empty folder out/; checks the exit code, that stderr names each message part
