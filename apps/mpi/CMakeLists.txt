@@ -1,6 +1,6 @@
 # rigidsweep-mpi (docs/MPI.md): the CAD sweep of an assembly across MPI ranks. Built when CMake
 # finds MPI for C++ (Debian: libopenmpi-dev) and the Gmsh module is on.
-add_executable(rigidsweep_mpi main.cpp part.cpp serialize.cpp ${PROJECT_SOURCE_DIR}/apps/cad_cli.cpp
+add_executable(rigidsweep_mpi main.cpp part.cpp quality_merge.cpp serialize.cpp ${PROJECT_SOURCE_DIR}/apps/cad_cli.cpp
   ${PROJECT_SOURCE_DIR}/apps/cli_common.cpp)
 set_target_properties(rigidsweep_mpi PROPERTIES OUTPUT_NAME rigidsweep-mpi
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

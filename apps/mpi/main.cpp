@@ -36,6 +36,7 @@
 #include "../cad_cli.hpp"
 #include "../cli_common.hpp"
 #include "part.hpp"
+#include "quality_merge.hpp"
 #include "serialize.hpp"
 
 namespace rigidsweep::mpi {
@@ -146,6 +147,31 @@ public:
     return all;
   }
 
+  /// Every rank's bytes, on every rank (small ones: names).
+  std::vector<Bytes> allgather(const Bytes& mine) const {
+    int n = static_cast<int>(mine.size());
+    std::vector<int> sizes(static_cast<std::size_t>(size_)), at(static_cast<std::size_t>(size_), 0);
+    MPI_Allgather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    for (std::size_t r = 1; r < sizes.size(); ++r) at[r] = at[r - 1] + sizes[r - 1];
+    Bytes flat(static_cast<std::size_t>(at.back() + sizes.back()));
+    MPI_Allgatherv(mine.data(), n, MPI_BYTE, flat.data(), sizes.data(), at.data(), MPI_BYTE, MPI_COMM_WORLD);
+    std::vector<Bytes> all;
+    for (std::size_t r = 0; r < sizes.size(); ++r)
+      all.emplace_back(flat.begin() + at[r], flat.begin() + at[r] + sizes[r]);
+    return all;
+  }
+
+  /// Sums `v` element by element over every rank, in place.
+  void sum(std::vector<long long>& v) const {
+    MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  }
+
+  double max(double x) const {
+    double m = x;
+    MPI_Allreduce(&x, &m, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    return m;
+  }
+
   /// Every rank's values, on every rank (rank-major).
   std::vector<double> allgather(const std::vector<double>& mine) const {
     std::vector<double> all(mine.size() * static_cast<std::size_t>(size_));
@@ -202,6 +228,11 @@ struct Merged {
   std::vector<std::vector<double>> ranks;  // per rank: RankFigures::values()
   double gather_seconds = 0.0, write_seconds = 0.0, total_seconds = 0.0;
   QualityReport quality;
+  std::int64_t n_nodes = 0, n_hexes = 0;
+  /// Without --gather rank 0 holds no mesh: the report takes the sizes above, and the blocks of
+  /// the worst hexes from here (one per quality.worst).
+  bool pieces = false;
+  std::vector<Index> worst_block;
 };
 
 std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m,
@@ -213,6 +244,17 @@ std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m
   context.quality = &m.quality;
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(cad_sweep_report_json(spec, m.result, context));
   const CadClassification& cls = m.result.classification;
+  if (m.pieces) {
+    // What cad_sweep_report_json() reads from the mesh, which rank 0 does not hold here.
+    j["hexes"]["nodes"] = m.n_nodes;
+    j["hexes"]["hexes"] = m.n_hexes;
+    if (j.contains("quality"))
+      for (std::size_t k = 0; k < j["quality"]["worst"].size() && k < m.worst_block.size(); ++k) {
+        const Index b = m.worst_block[k];
+        if (b >= 0 && static_cast<std::size_t>(b) < cls.volumes.size())
+          j["quality"]["worst"][k]["volume"] = cls.volumes[static_cast<std::size_t>(b)].name;
+      }
+  }
   std::vector<int> rank_of_volume(cls.volumes.size(), -1);
   nlohmann::ordered_json jg = nlohmann::ordered_json::array();
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -287,8 +329,8 @@ void print_summary(const Args& a, const Merged& m, const std::vector<CadSweepGro
     smax = std::max(smax, r[2]);
     ssum += r[2];
   }
-  fmt::print("  hexes         {} hexes, {} nodes, scaled Jacobian min {} mean {}\n", m.result.mesh.n_hexes(),
-             m.result.mesh.n_nodes(), cli::short_number(m.quality.scaled_jacobian.min),
+  fmt::print("  hexes         {} hexes, {} nodes, scaled Jacobian min {} mean {}\n", m.n_hexes, m.n_nodes,
+             cli::short_number(m.quality.scaled_jacobian.min),
              cli::short_number(m.quality.scaled_jacobian.mean));
   fmt::print(
       "  time          import {:.3f} s, classify {:.3f} s (max over ranks), sweep {:.3f} s max / {:.3f} s "
@@ -304,6 +346,161 @@ int report_failure(const Comm& comm, const Failure& f) {
     fmt::print(stderr, "{}: {}: {}\n", kName, f.code == 4 ? "internal error" : "error", f.message);
   }
   return f.code;
+}
+
+/// Without --gather (docs/MPI.md "Write"): every rank builds its own piece from the groups it swept
+/// and measures it; rank 0 receives only the groups' reports and the pieces' quality reports, and
+/// merges them. Then a two-phase write across ranks: every rank stages its files (rank 0 also the
+/// master and the report), all agree, every rank renames its files into place, all agree again; a
+/// rank whose rename failed makes every rank remove the files it had renamed.
+int write_pieces(const Comm& comm, const CadSweepSpec& spec, const Args& a, const CadClassification& cls,
+                 const std::vector<CadSweepGroup>& all_groups, const std::vector<std::size_t>& my_groups,
+                 std::vector<CadSweepResult>&& my_results, Merged& m, const Stopwatch& total) {
+  const Stopwatch gather_clock;
+  m.pieces = true;
+  const std::size_t n_groups = all_groups.size();
+  // Every group's size and names, on every rank (each group is swept on one rank: the sums are
+  // its rank's figures).
+  constexpr std::size_t kSize = 5;
+  std::vector<long long> sizes(kSize * n_groups, 0);
+  Bytes names_bytes;
+  write_u64(names_bytes, my_groups.size());
+  for (std::size_t k = 0; k < my_groups.size() && k < my_results.size(); ++k) {
+    const GroupSize s = group_size(my_results[k].mesh);
+    long long* at = sizes.data() + kSize * my_groups[k];
+    at[0] = s.corner_nodes;
+    at[1] = s.nodes;
+    at[2] = s.hexes;
+    at[3] = s.blocks;
+    at[4] = s.nodes_per_hex;
+    write_group_names(names_bytes, my_groups[k], my_results[k].mesh);
+  }
+  comm.sum(sizes);
+  const std::vector<Bytes> all_names = comm.allgather(names_bytes);
+
+  MeshPart part;
+  Bytes summary;  // to rank 0: per group its result without the mesh, then the piece's quality
+  std::optional<Failure> failed = attempt([&] {
+    std::vector<GroupSize> gs(n_groups);
+    for (std::size_t g = 0; g < n_groups; ++g) {
+      const long long* at = sizes.data() + kSize * g;
+      gs[g] = GroupSize{at[0], at[1], at[2], at[3], at[4]};
+    }
+    std::vector<GroupNames> names(n_groups);
+    for (const Bytes& b : all_names) {
+      std::size_t at = 0;
+      const std::uint64_t n = read_u64(b, at);
+      for (std::uint64_t k = 0; k < n; ++k) {
+        GroupNames gn;
+        const std::uint64_t g = read_group_names(b, at, gn);
+        if (g >= n_groups) throw Error(fmt::format("{}: a rank sent the names of group {}", kName, g));
+        names[g] = std::move(gn);
+      }
+    }
+    const GlobalLayout layout = global_layout(gs, cls);
+    m.n_nodes = layout.n_nodes;
+    m.n_hexes = layout.n_hexes;
+    write_u64(summary, my_results.size());
+    for (std::size_t k = 0; k < my_results.size(); ++k) {
+      write_u64(summary, my_groups[k]);
+      write_group_result(summary, without_mesh(my_results[k]));
+    }
+    part = build_part(std::move(my_results), my_groups, layout, names, cls, comm.rank(), comm.size());
+    QualityReport q = hex_quality_report(part.mesh);
+    const std::vector<Index> worst_block = globalize_quality(q, part.global_hex, part.mesh.block);
+    write_quality(summary, q, worst_block);
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+
+  // ---- rank 0 merges the reports: the figures --gather gives, without the mesh ----
+  std::vector<Bytes> all = comm.gather(std::move(summary));
+  failed = attempt([&] {
+    if (!comm.root()) return;
+    std::vector<std::optional<CadSweepResult>> by_group(n_groups);
+    std::vector<QualityReport> qualities;
+    std::vector<std::vector<Index>> blocks;
+    for (std::size_t r = 0; r < all.size(); ++r) {
+      std::size_t at = 0;
+      const std::uint64_t n = read_u64(all[r], at);
+      for (std::uint64_t k = 0; k < n; ++k) {
+        const std::uint64_t g = read_u64(all[r], at);
+        if (g >= by_group.size() || by_group[g])
+          throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, r, g));
+        by_group[g] = read_group_result(all[r], at, cls);
+      }
+      blocks.emplace_back();
+      qualities.push_back(read_quality(all[r], at, blocks.back()));
+    }
+    std::vector<CadSweepResult> parts;
+    for (std::size_t g = 0; g < n_groups; ++g) {
+      if (!by_group[g]) throw Error(fmt::format("{}: no rank sent group {}", kName, g));
+      parts.push_back(std::move(*by_group[g]));
+    }
+    // Volumes' worst hexes are group-local: shifted by their group's first global hex (the mesh-less
+    // concatenation cannot).
+    std::vector<std::int64_t> group_of_volume(cls.volumes.size(), -1), hex_at(n_groups, 0);
+    for (std::size_t g = 0; g < n_groups; ++g)
+      for (std::size_t v : all_groups[g].volumes) group_of_volume[v] = static_cast<std::int64_t>(g);
+    for (std::size_t g = 1; g < n_groups; ++g) {
+      const long long* at = sizes.data() + kSize * (g - 1);
+      hex_at[g] = hex_at[g - 1] + at[2];
+    }
+    m.result = concatenate_cad_results(std::move(parts), cls);
+    for (CadVolumeReport& v : m.result.volumes) {
+      std::size_t i = 0;
+      while (i + 1 < cls.volumes.size() && cls.volumes[i].volume != v.classification.volume) ++i;
+      if (v.worst_hex >= 0 && group_of_volume[i] >= 0)
+        v.worst_hex += static_cast<Index>(hex_at[static_cast<std::size_t>(group_of_volume[i])]);
+    }
+    m.result.times.in_gmsh = 0.0;
+    for (const std::vector<double>& r : m.ranks) m.result.times.in_gmsh += r[5];
+    m.quality = merge_quality(qualities, blocks, QualityOptions{}.worst_count, m.worst_block);
+    if (m.quality.n_inverted > 0)
+      throw NoValidResultError(
+          fmt::format("{} hexes are inverted; nothing was written", m.quality.n_inverted),
+          m.quality.worst.empty() ? -1 : m.quality.worst.front().id);
+    m.gather_seconds = gather_clock.seconds();
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+
+  // ---- phase 1: every rank stages its files; nothing is visible yet ----
+  const Stopwatch write_clock;
+  std::vector<StagedFiles> staged;
+  failed = attempt([&] {
+    staged.push_back(stage_part(a.output, part, a.write));
+    if (comm.root()) staged.push_back(stage_master(a.output, part, a.write));
+  });
+  part = MeshPart();
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+  m.write_seconds = comm.max(write_clock.seconds());
+  m.total_seconds = total.seconds();
+  failed = attempt([&] {
+    if (!comm.root() || a.report.empty()) return;
+    const std::string text = report_json(spec, a, m, all_groups, m.write_seconds);
+    StagedFiles report;
+    AtomicFile f(report.stage(a.report));
+    f.stream() << text;
+    f.commit();
+    staged.push_back(std::move(report));
+  });
+  if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+
+  // ---- phase 2: every rank renames its files into place; a failure anywhere undoes them all ----
+  std::vector<fs::path> committed;
+  failed = attempt([&] {
+    for (StagedFiles& s : staged) {
+      const std::vector<fs::path> targets = s.targets();
+      s.commit();
+      committed.insert(committed.end(), targets.begin(), targets.end());
+    }
+  });
+  if (const auto f = comm.agree(failed)) {
+    std::error_code ec;
+    for (const fs::path& p : committed) fs::remove(p, ec);
+    return report_failure(comm, *f);
+  }
+  if (comm.root() && !a.quiet) print_summary(a, m, all_groups);
+  return 0;
 }
 
 int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
@@ -369,18 +566,23 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   std::vector<std::size_t> my_groups;
   for (std::size_t g = 0; g < groups.size(); ++g)
     if (rank_of_group[g] == comm.rank()) my_groups.push_back(g);
-  Bytes bytes;
+  Bytes bytes;  // --gather: every group's result, for rank 0
   write_u64(bytes, my_groups.size());
+  std::vector<CadSweepResult> my_results;  // without --gather: kept for this rank's piece
   long long failed_group = 0;
   const Stopwatch sweep_clock;
   failed = std::nullopt;
   for (std::size_t g : my_groups) {
     failed = attempt([&] {
-      const CadSweepResult r = session->sweep_group(g);
+      CadSweepResult r = session->sweep_group(g);
       mine.hexes += r.mesh.n_hexes();
       mine.in_gmsh += r.times.in_gmsh;
-      write_u64(bytes, g);
-      write_group_result(bytes, r);
+      if (a.gather) {
+        write_u64(bytes, g);
+        write_group_result(bytes, r);
+      } else {
+        my_results.push_back(std::move(r));
+      }
     });
     if (failed) {
       failed_group = static_cast<long long>(g);
@@ -394,20 +596,23 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   const std::vector<CadSweepGroup> all_groups = groups;
   session.reset();  // Gmsh is not needed any more
 
-  // ---- gathered to rank 0, concatenated in group order, written ----
+  // ---- the report's figures of every rank ----
   const std::vector<double> figures = comm.allgather(mine.values());
-  const Stopwatch gather_clock;
-  std::vector<Bytes> all = comm.gather(std::move(bytes));
   Merged m;
   m.rank_of_group = rank_of_group;
   for (int r = 0; r < comm.size(); ++r)
     m.ranks.emplace_back(
         figures.begin() + static_cast<std::ptrdiff_t>(kFigures * static_cast<std::size_t>(r)),
         figures.begin() + static_cast<std::ptrdiff_t>(kFigures * static_cast<std::size_t>(r + 1)));
+  if (!a.gather)
+    return write_pieces(comm, spec, a, cls, all_groups, my_groups, std::move(my_results), m, total);
+
+  // ---- --gather: to rank 0, concatenated in group order, checked, written as one file ----
+  const Stopwatch gather_clock;
+  std::vector<Bytes> all = comm.gather(std::move(bytes));
   failed = attempt([&] {
     if (!comm.root()) return;
     std::vector<std::optional<CadSweepResult>> by_group(all_groups.size());
-    std::vector<std::vector<std::size_t>> groups_of_rank(all.size());
     for (std::size_t r = 0; r < all.size(); ++r) {
       std::size_t at = 0;
       const std::uint64_t n = read_u64(all[r], at);
@@ -416,52 +621,20 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
         if (g >= by_group.size() || by_group[g])
           throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, r, g));
         by_group[g] = read_group_result(all[r], at, cls);
-        groups_of_rank[r].push_back(static_cast<std::size_t>(g));
       }
       Bytes().swap(all[r]);
     }
-    std::vector<GroupSize> sizes;
     std::vector<CadSweepResult> parts;
     for (std::size_t g = 0; g < by_group.size(); ++g) {
       if (!by_group[g]) throw Error(fmt::format("{}: no rank sent group {}", kName, g));
-      const HexMesh& gm = by_group[g]->mesh;
-      GroupSize s{gm.n_nodes(), gm.n_nodes(), gm.n_hexes()};
-      if (gm.nodes_per_hex != 8) {
-        s.corner_nodes = 0;
-        for (const Hex& h : gm.hexes)
-          for (Index v : h) s.corner_nodes = std::max<std::int64_t>(s.corner_nodes, v + 1);
-      }
-      sizes.push_back(s);
       parts.push_back(std::move(*by_group[g]));
-    }
-    // Each rank's part, built as a partitioned write will build it, must be the gathered mesh's
-    // nodes and hexes under its global ids (a check of build_part, cheap next to the sweep).
-    const GlobalLayout layout = global_layout(sizes);
-    std::vector<RankPart> rank_parts;
-    for (std::size_t r = 0; r < groups_of_rank.size(); ++r) {
-      std::vector<CadSweepResult> mine_r;
-      for (std::size_t g : groups_of_rank[r]) mine_r.push_back(parts[g]);
-      rank_parts.push_back(
-          build_part(std::move(mine_r), groups_of_rank[r], layout, cls, static_cast<int>(r), comm.size()));
     }
     m.result = concatenate_cad_results(std::move(parts), cls);
     m.result.times.in_gmsh = 0.0;
     for (const std::vector<double>& r : m.ranks) m.result.times.in_gmsh += r[5];
     const HexMesh& mesh = m.result.mesh;
-    if (layout.n_nodes != mesh.n_nodes() || layout.n_hexes != mesh.n_hexes())
-      throw Error(fmt::format("{}: the parts' layout does not match the gathered mesh", kName));
-    for (const RankPart& p : rank_parts) {
-      for (std::size_t k = 0; k < p.global_node.size(); ++k)
-        if (p.mesh.nodes[k] != mesh.nodes[static_cast<std::size_t>(p.global_node[k])])
-          throw Error(
-              fmt::format("{}: part {} node {} is not global node {}", kName, p.part, k, p.global_node[k]));
-      for (std::size_t k = 0; k < p.global_hex.size(); ++k)
-        for (std::size_t c = 0; c < 8; ++c)
-          if (p.global_node[static_cast<std::size_t>(p.mesh.hexes[k][c])] !=
-              mesh.hexes[static_cast<std::size_t>(p.global_hex[k])][c])
-            throw Error(
-                fmt::format("{}: part {} hex {} is not global hex {}", kName, p.part, k, p.global_hex[k]));
-    }
+    m.n_nodes = mesh.n_nodes();
+    m.n_hexes = mesh.n_hexes();
     m.gather_seconds = gather_clock.seconds();
     m.quality = hex_quality_report(mesh);
     if (m.quality.n_inverted > 0)
@@ -470,20 +643,7 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
           m.quality.worst.empty() ? -1 : m.quality.worst.front().id);
     const Stopwatch write_clock;
     cli::StagedOutputs staged;
-    StagedFiles pieces;
-    if (a.gather) {
-      staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh, a.write); });
-    } else {
-      // One piece per rank, holding the groups that rank swept; written by rank 0 from the gathered
-      // mesh (docs/MPI.md "Pieces"), all staged before any is renamed into place.
-      std::vector<int> part_of_hex;
-      part_of_hex.reserve(static_cast<std::size_t>(mesh.n_hexes()));
-      for (std::size_t g = 0; g < sizes.size(); ++g)
-        part_of_hex.insert(part_of_hex.end(), static_cast<std::size_t>(sizes[g].hexes), rank_of_group[g]);
-      std::vector<MeshPart> mesh_parts = split_mesh(mesh, part_of_hex, comm.size());
-      for (const MeshPart& p : mesh_parts) pieces.append(stage_part(a.output, p, a.write));
-      pieces.append(stage_master(a.output, mesh_parts.front(), a.write));
-    }
+    staged.write(a.output, [&](const fs::path& p) { write_hex_mesh(p, mesh, a.write); });
     m.write_seconds = write_clock.seconds();
     m.total_seconds = total.seconds();
     if (!a.report.empty()) {
@@ -494,7 +654,6 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
         f.commit();
       });
     }
-    pieces.commit();
     staged.commit_all();
   });
   if (const auto f = comm.agree(failed)) return report_failure(comm, *f);

@@ -124,7 +124,145 @@ void get_stage(Reader& r, StageReport& s) {
   r.get(s.shape);
 }
 
+void put_stats(Bytes& out, const MetricStats& s) {
+  put(out, static_cast<std::uint64_t>(s.count));
+  put(out, s.min);
+  put(out, s.mean);
+  put(out, s.max);
+  put(out, s.argmin);
+  put(out, s.argmax);
+}
+
+void get_stats(Reader& r, MetricStats& s) {
+  s.count = static_cast<std::size_t>(r.get<std::uint64_t>());
+  r.get(s.min);
+  r.get(s.mean);
+  r.get(s.max);
+  r.get(s.argmin);
+  r.get(s.argmax);
+}
+
 }  // namespace
+
+void write_quality(Bytes& out, const QualityReport& q, const std::vector<Index>& worst_block) {
+  for (std::size_t n : {q.n_elements, q.n_hexes, q.n_quads, q.n_triangles, q.n_inverted})
+    put(out, static_cast<std::uint64_t>(n));
+  for (Metric m : all_metrics) put_stats(out, q.stats(m));
+  put(out, q.histogram.lo);
+  put(out, q.histogram.hi);
+  put(out, static_cast<std::uint64_t>(q.histogram.counts.size()));
+  for (std::size_t c : q.histogram.counts) put(out, static_cast<std::uint64_t>(c));
+  put(out, static_cast<std::uint64_t>(q.below.size()));
+  for (const ThresholdCount& t : q.below) {
+    put(out, t.threshold);
+    put(out, static_cast<std::uint64_t>(t.count));
+  }
+  put(out, static_cast<std::uint64_t>(q.worst.size()));
+  for (const WorstElement& w : q.worst) {
+    put(out, w.id);
+    put(out, w.tag);
+    put(out, w.layer);
+    for (int c = 0; c < 3; ++c) put(out, w.centroid[c]);
+    put(out, w.scaled_jacobian);
+    put(out, w.sample);
+  }
+  put(out, worst_block);
+  put(out, static_cast<std::uint64_t>(q.layers.size()));
+  for (const LayerSummary& l : q.layers) {
+    put(out, l.layer);
+    put(out, static_cast<std::uint64_t>(l.n_elements));
+    put(out, l.min_scaled_jacobian);
+    put(out, l.mean_scaled_jacobian);
+    put(out, static_cast<std::uint64_t>(l.n_inverted));
+    put(out, l.worst);
+  }
+  put(out, q.curved.nodes_per_hex);
+  put_stats(out, q.curved.ratio);
+  put(out, static_cast<std::uint64_t>(q.curved.n_nonpositive));
+  put(out, q.curved.nonpositive);
+}
+
+QualityReport read_quality(const Bytes& in, std::size_t& at, std::vector<Index>& worst_block) {
+  Reader r{in, at};
+  QualityReport q;
+  for (std::size_t* n : {&q.n_elements, &q.n_hexes, &q.n_quads, &q.n_triangles, &q.n_inverted})
+    *n = static_cast<std::size_t>(r.get<std::uint64_t>());
+  for (Metric m : all_metrics) get_stats(r, q.stats(m));
+  r.get(q.histogram.lo);
+  r.get(q.histogram.hi);
+  const auto n_bins = r.get<std::uint64_t>();
+  r.need(static_cast<std::size_t>(n_bins));
+  for (std::uint64_t b = 0; b < n_bins; ++b)
+    q.histogram.counts.push_back(static_cast<std::size_t>(r.get<std::uint64_t>()));
+  const auto n_below = r.get<std::uint64_t>();
+  r.need(static_cast<std::size_t>(n_below));
+  for (std::uint64_t t = 0; t < n_below; ++t) {
+    ThresholdCount c;
+    r.get(c.threshold);
+    c.count = static_cast<std::size_t>(r.get<std::uint64_t>());
+    q.below.push_back(c);
+  }
+  const auto n_worst = r.get<std::uint64_t>();
+  r.need(static_cast<std::size_t>(n_worst));
+  for (std::uint64_t k = 0; k < n_worst; ++k) {
+    WorstElement w;
+    r.get(w.id);
+    r.get(w.tag);
+    r.get(w.layer);
+    for (int c = 0; c < 3; ++c) r.get(w.centroid[c]);
+    r.get(w.scaled_jacobian);
+    r.get(w.sample);
+    q.worst.push_back(w);
+  }
+  r.get(worst_block);
+  const auto n_layers = r.get<std::uint64_t>();
+  r.need(static_cast<std::size_t>(n_layers));
+  for (std::uint64_t k = 0; k < n_layers; ++k) {
+    LayerSummary l;
+    r.get(l.layer);
+    l.n_elements = static_cast<std::size_t>(r.get<std::uint64_t>());
+    r.get(l.min_scaled_jacobian);
+    r.get(l.mean_scaled_jacobian);
+    l.n_inverted = static_cast<std::size_t>(r.get<std::uint64_t>());
+    r.get(l.worst);
+    q.layers.push_back(l);
+  }
+  r.get(q.curved.nodes_per_hex);
+  get_stats(r, q.curved.ratio);
+  q.curved.n_nonpositive = static_cast<std::size_t>(r.get<std::uint64_t>());
+  r.get(q.curved.nonpositive);
+  return q;
+}
+
+void write_group_names(Bytes& out, std::uint64_t g, const HexMesh& m) {
+  put(out, g);
+  put(out, static_cast<std::uint64_t>(m.surfaces.size()));
+  for (const FaceGroup& f : m.surfaces) put(out, f.name);
+  put(out, static_cast<std::uint64_t>(m.node_sets.size()));
+  for (const NodeGroup& n : m.node_sets) put(out, n.name);
+  put(out, static_cast<std::uint64_t>(m.cell_fields.size()));
+  for (const CellField& f : m.cell_fields) put(out, f.name);
+}
+
+std::uint64_t read_group_names(const Bytes& in, std::size_t& at, GroupNames& names) {
+  Reader r{in, at};
+  const auto g = r.get<std::uint64_t>();
+  r.get(names.surfaces);
+  r.get(names.node_sets);
+  r.get(names.cell_fields);
+  return g;
+}
+
+CadSweepResult without_mesh(const CadSweepResult& r) {
+  CadSweepResult s;
+  s.mesh.nodes_per_hex = r.mesh.nodes_per_hex;
+  s.surface_face = r.surface_face;
+  s.volumes = r.volumes;
+  s.times = r.times;
+  s.notes = r.notes;
+  s.high_order = r.high_order;
+  return s;
+}
 
 void write_u64(Bytes& out, std::uint64_t v) {
   put(out, v);

@@ -289,6 +289,130 @@ def pieces_pin_array(ctx):
             check(total == n_hexes, f"the Nemesis pieces hold {total} hexes, the gathered mesh {n_hexes}")
 
 
+def piece_is_split_of(piece, gathered_pts, gathered_hexes, what):
+    """A .vtu piece is split_mesh's part of the gathered mesh: its points are the gathered points at
+    its GlobalNodeId (increasing, as split_mesh orders them), its hexes the gathered hexes at its
+    GlobalElementId (increasing) through GlobalNodeId."""
+    import numpy as np
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(piece)
+    r.Update()
+    g = r.GetOutput()
+    gid = vtk_to_numpy(g.GetPointData().GetArray("GlobalNodeId")) if g.GetNumberOfPoints() else np.zeros(0, int)
+    eid = vtk_to_numpy(g.GetCellData().GetArray("GlobalElementId")) if g.GetNumberOfCells() else np.zeros(0, int)
+    cells = [c for c in range(g.GetNumberOfCells()) if g.GetCellType(c) == 12]  # the face groups' quads follow
+    check(np.all(np.diff(gid) > 0) and np.all(np.diff(eid[cells]) > 0), f"{what}: global ids not increasing")
+    pts = vtk_to_numpy(g.GetPoints().GetData()) if g.GetNumberOfPoints() else np.zeros((0, 3))
+    check(len(gid) == len(pts) and np.array_equal(pts, gathered_pts[gid]), f"{what}: points are not the gathered ones")
+    for c in cells:
+        ids = g.GetCell(c).GetPointIds()
+        local = [int(gid[ids.GetId(k)]) for k in range(ids.GetNumberOfIds())]
+        check(local == gathered_hexes[int(eid[c])], f"{what}: hex {c} is not gathered hex {eid[c]}")
+
+
+def vtu_mesh(path):
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(path)
+    r.Update()
+    g = r.GetOutput()
+    hexes = []
+    for c in range(g.GetNumberOfCells()):
+        if g.GetCellType(c) == 12:
+            ids = g.GetCell(c).GetPointIds()
+            hexes.append([int(ids.GetId(k)) for k in range(ids.GetNumberOfIds())])
+    return vtk_to_numpy(g.GetPoints().GetData()), hexes
+
+
+@case
+def pieces_are_split(ctx):
+    """Each rank writes its own piece: piece r is split_mesh's part r of the gathered mesh (the
+    points and hexes at their global ids), for -np 2 and 3, and the .pvtu lists every piece."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    for np_ in (2, 3):
+        d = os.path.join(ctx.tmp, f"np{np_}")
+        os.makedirs(d)
+        for out in ("g.vtu", "m.pvtu"):
+            p = mpirun(["sweep", step, "-o", os.path.join(d, out), "-q"] + (["--gather"] if out == "g.vtu" else []),
+                       np_, ctx)
+            check(p.returncode == 0, f"-np {np_} -o {out}: {p.stderr[-800:]}")
+        pts, hexes = vtu_mesh(os.path.join(d, "g.vtu"))
+        total = 0
+        for r in range(np_):
+            piece = os.path.join(d, f"m_{r}.vtu")
+            piece_is_split_of(piece, pts, hexes, f"-np {np_} piece {r}")
+            total += len(vtu_mesh(piece)[1])
+        check(total == len(hexes), f"-np {np_}: the pieces hold {total} hexes, the gathered mesh {len(hexes)}")
+        master = open(os.path.join(d, "m.pvtu")).read()
+        check(all(f'Source="m_{r}.vtu"' in master for r in range(np_)), f"-np {np_}: the master misses a piece")
+
+
+def same_figures(a, b, where):
+    """Equal JSON values: numbers to 1e-12 (integers exactly), everything else exactly."""
+    if isinstance(a, dict):
+        check(isinstance(b, dict) and a.keys() == b.keys(), f"{where}: keys {sorted(a)} vs {sorted(b) if isinstance(b, dict) else b}")
+        for k in a:
+            same_figures(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        check(isinstance(b, list) and len(a) == len(b), f"{where}: {len(a)} items vs {b if not isinstance(b, list) else len(b)}")
+        for i, (x, y) in enumerate(zip(a, b)):
+            same_figures(x, y, f"{where}[{i}]")
+    elif isinstance(a, bool) or isinstance(a, int) or a is None or isinstance(a, str):
+        check(type(a) == type(b) and a == b, f"{where}: {a!r} vs {b!r}")
+    else:
+        check(isinstance(b, (int, float)) and abs(a - b) <= 1e-12, f"{where}: {a!r} vs {b!r}")
+
+
+@case
+def report_pieces_equal_gather(ctx):
+    """Without --gather rank 0 holds no mesh: the quality report is merged from the pieces'
+    reports. Its figures (counts, min / mean / max of every metric, histogram, thresholds, worst
+    hexes with their global ids and volumes, layers; for hex20 the curved Jacobian) and the mesh
+    sizes are --gather's, to 1e-12 (counts exactly), for -np 2 and 3; so are the text summary's."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    for np_, extra in ((2, []), (3, []), (2, ["--order", "2"])):
+        reps, hexline = {}, {}
+        for tag, out in (("g", "g.msh"), ("p", "p.pvtu")):
+            rep = f"{tag}{np_}{len(extra)}.json"
+            p = mpirun(["sweep", step, "-o", out, "--report", rep] + (["--gather"] if tag == "g" else []) + extra,
+                       np_, ctx)
+            check(p.returncode == 0, f"-np {np_} {tag} {extra}: {p.stderr[-800:]}")
+            reps[tag] = json.load(open(os.path.join(ctx.tmp, rep)))
+            hexline[tag] = [l for l in p.stdout.splitlines() if l.strip().startswith("hexes ")]
+        g, p = reps["g"], reps["p"]
+        check("quality" in g and g["quality"]["worst"], "the report has no quality or no worst hexes")
+        if extra:
+            check(g["hexes"].get("second_order"), "hex20: no second-order figures")
+        same_figures(g["quality"], p["quality"], f"-np {np_} {extra} quality")
+        same_figures(g["hexes"], p["hexes"], f"-np {np_} {extra} hexes")
+        for vg, vp in zip(g["volumes"], p["volumes"]):
+            for key in ("volume", "hexes", "layers", "worst_hex", "min_scaled_jacobian", "per_layer_min_sj"):
+                same_figures(vg[key], vp[key], f"-np {np_} {extra} volume {vg['name']} {key}")
+        check(hexline["g"] == hexline["p"] and len(hexline["g"]) == 1, f"summary: {hexline}")
+
+
+@case
+def fail_write_one_rank(ctx):
+    """A piece that only rank 1 cannot write (a folder where its X_1.vtu goes: the rename fails on
+    rank 1 alone, after rank 0 may have renamed its own): exit 3 (I/O, docs/EXIT_CODES.md), one
+    message naming the file, and nothing written anywhere: no master, no piece 0, no report, no
+    hidden temporary. The same for the .msh pieces (X_2.msh)."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    for out, blocked in (("m.pvtu", "m_1.vtu"), ("m.msh", "m_2.msh")):
+        d = os.path.join(ctx.tmp, out.replace(".", "_"))
+        os.makedirs(os.path.join(d, blocked))
+        p = mpirun(["sweep", step, "-o", os.path.join(d, out), "--report", os.path.join(d, "r.json")], 2, ctx)
+        check(p.returncode == 3, f"{out}: exit {p.returncode}, expected 3: {p.stderr[-800:]}")
+        ours = [l for l in p.stderr.splitlines() if l.startswith("rigidsweep-mpi: ")]
+        check(len(ours) == 1 and blocked in ours[0], f"{out}: messages {ours}")
+        check(sorted(os.listdir(d)) == [blocked], f"{out}: left {sorted(os.listdir(d))}")
+        check(os.listdir(os.path.join(d, blocked)) == [], f"{out}: wrote into the folder")
+        check(p.stdout.strip() == "", f"{out}: a summary was printed: {p.stdout[:200]}")
+
+
 def fail_case(make_input, want_code):
     def run(ctx):
         src = make_input(ctx)
