@@ -6,8 +6,10 @@
 // Every rank imports the file (meshing needs Gmsh's OCC model) and classifies it; rank 0's
 // classification and groups decide (the others check that theirs agree). Groups of touching
 // volumes go to ranks by greedy longest-processing-time on their cost; each rank sweeps its
-// groups, each in a fresh pass; the results are gathered to rank 0, which concatenates them in
-// group order (so any N gives the same file) and writes one ordinary file. A failure on any rank
+// groups, each in a fresh pass. With --gather the results go to rank 0, which concatenates them in
+// group order (so any N gives the same file) and writes one ordinary file; without it every rank
+// writes its own piece (the gathered mesh's part, global ids from the groups' sizes) and rank 0
+// merges only the pieces' reports, in a two-phase write across ranks. A failure on any rank
 // is agreed on by all (Allreduce) after every phase: rank 0 prints the message of the first
 // failing group and every rank exits with its code; nothing is written.
 #include <fmt/format.h>
@@ -682,7 +684,9 @@ int run(int argc, char** argv) {
   sub->add_option("FILE", a.input, "CAD file (.step .stp .iges .igs .brep) or a CAD sweep spec (.json)")
       ->required()
       ->type_name("FILE");
-  sub->add_option("-o,--output", a.output, "Hex mesh (.msh .vtu .vtk .inp .exo), written by rank 0")
+  sub->add_option("-o,--output", a.output,
+                  "Hex mesh (.msh .vtu .vtk .inp .exo) with --gather (rank 0 writes it); else X.pvtu, X.msh "
+                  "or X.exo: a piece per rank")
       ->required()
       ->type_name("FILE");
   sub->add_flag(

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <rigidsweep/error.hpp>
-#include <rigidsweep/sweep/cad_session.hpp>
 
 namespace rigidsweep::mpi {
 
@@ -17,6 +16,84 @@ std::int64_t corner_count(const HexMesh& m) {
   for (const Hex& h : m.hexes)
     for (Index v : h) nc = std::max<std::int64_t>(nc, v + 1);
   return nc;
+}
+
+/// concatenate_cad_results()'s mesh (the same numbering, arrays and block names) but freeing each
+/// group's mesh once it is copied, so that a rank's peak is its piece plus one group, not its piece
+/// twice. A hex20's unused slots 20..26 are 0, as split_mesh() leaves them.
+HexMesh concatenate_meshes(std::vector<CadSweepResult>& groups, const CadClassification& cls,
+                           int nodes_per_hex) {
+  HexMesh m;
+  m.nodes_per_hex = nodes_per_hex;
+  std::vector<std::int64_t> nc(groups.size());
+  std::int64_t corners = 0, all = 0, hexes = 0;
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    const HexMesh& pm = groups[k].mesh;
+    if (pm.nodes_per_hex != nodes_per_hex)
+      throw Error("rigidsweep-mpi: the groups' meshes have different kinds of hexahedra");
+    nc[k] = corner_count(pm);
+    corners += nc[k];
+    all += pm.n_nodes();
+    hexes += pm.n_hexes();
+  }
+  m.nodes.resize(static_cast<std::size_t>(all));
+  m.hexes.reserve(static_cast<std::size_t>(hexes));
+  std::int64_t corner_at = 0, mid_at = corners;
+  Index hex_at = 0;
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    HexMesh& pm = groups[k].mesh;
+    const std::int64_t c = nc[k], ca = corner_at, ma = mid_at;
+    const auto node = [&](Index v) { return static_cast<Index>(v < c ? ca + v : ma + (v - c)); };
+    for (Index v = 0; v < pm.n_nodes(); ++v)
+      m.nodes[static_cast<std::size_t>(node(v))] = pm.nodes[static_cast<std::size_t>(v)];
+    for (Hex h : pm.hexes) {
+      for (Index& v : h) v = node(v);
+      m.hexes.push_back(h);
+    }
+    for (Hex27 h : pm.hexes2) {
+      for (std::size_t i = 0; i < h.size(); ++i)
+        h[i] = i < static_cast<std::size_t>(nodes_per_hex) ? node(h[i]) : 0;
+      m.hexes2.push_back(h);
+    }
+    m.layer.insert(m.layer.end(), pm.layer.begin(), pm.layer.end());
+    m.block.insert(m.block.end(), pm.block.begin(), pm.block.end());
+    for (FaceGroup& g : pm.surfaces) {
+      for (Quad& q : g.quads)
+        for (Index& v : q) v = node(v);
+      for (Index& h : g.hex) h += hex_at;
+      m.surfaces.push_back(std::move(g));
+    }
+    for (NodeGroup& g : pm.node_sets) {
+      for (Index& v : g.nodes) v = node(v);
+      m.node_sets.push_back(std::move(g));
+    }
+    for (CellField& f : pm.cell_fields) {
+      auto it = std::find_if(m.cell_fields.begin(), m.cell_fields.end(),
+                             [&](const CellField& x) { return x.name == f.name; });
+      if (it != m.cell_fields.end())
+        it->values.insert(it->values.end(), f.values.begin(), f.values.end());
+      else if (k == 0)
+        m.cell_fields.push_back(std::move(f));
+      else
+        throw Error("rigidsweep-mpi: the groups' meshes have different cell fields");
+    }
+    corner_at += c;
+    mid_at += pm.n_nodes() - c;
+    hex_at += pm.n_hexes();
+    pm = HexMesh();
+  }
+  for (const CellField& f : m.cell_fields)
+    if (static_cast<Index>(f.values.size()) != m.n_hexes())
+      throw Error(fmt::format("rigidsweep-mpi: cell field '{}' is missing in a group", f.name));
+  // concatenate_cad_results()'s block names: one per volume; a single volume has no blocks.
+  const std::size_t nv = cls.volumes.size();
+  m.volume_name = nv == 1 ? cls.volumes[0].name : "volumes";
+  for (const CadVolumeClass& v : cls.volumes) m.block_names.push_back(v.name);
+  if (nv == 1) {
+    m.block.clear();
+    m.block_names.clear();
+  }
+  return m;
 }
 
 }  // namespace
@@ -75,11 +152,7 @@ MeshPart build_part(std::vector<CadSweepResult>&& groups, std::span<const std::s
   }
   p.global_node = std::move(corner_ids);
   p.global_node.insert(p.global_node.end(), mid_ids.begin(), mid_ids.end());
-  HexMesh mesh = concatenate_cad_results(std::move(groups), cls).mesh;
-  mesh.nodes_per_hex = layout.nodes_per_hex;  // a part without groups too
-  // split_mesh() leaves a hex20's unused slots 20..26 at 0.
-  for (Hex27& h : mesh.hexes2)
-    for (std::size_t k = static_cast<std::size_t>(mesh.nodes_per_hex); k < h.size(); ++k) h[k] = 0;
+  HexMesh mesh = concatenate_meshes(groups, cls, layout.nodes_per_hex);
   // Every group's face groups and node sets, in group order; this rank's hold their elements.
   std::vector<FaceGroup> surfaces = std::move(mesh.surfaces);
   std::vector<NodeGroup> node_sets = std::move(mesh.node_sets);

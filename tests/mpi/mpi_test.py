@@ -11,7 +11,10 @@ same_<example>: mpirun -np 1, 2 and 4 (oversubscribed) on examples/cad/<example>
 sets of corner coordinates, the same physical groups with the same elements); Gmsh's reader,
 meshio and `rigidsweep quality` read it; the report names a rank for every volume and merges every
 rank's figures. pieces_pin_array: without --gather, one piece per rank (.pvtu, partitioned .msh,
-Nemesis .exo) that together are the gathered mesh. fail_<case>: a volume that cannot be swept, or a group that fails while it is
+Nemesis .exo) that together are the gathered mesh; pieces_are_split: each rank's piece is the
+gathered mesh's part at its global ids; report_pieces_equal_gather: the report merged from the
+pieces is --gather's; fail_write_one_rank: a piece only rank 1 cannot rename leaves nothing
+anywhere (exit 3). fail_<case>: a volume that cannot be swept, or a group that fails while it is
 swept on a rank other than 0: the exit code and the message are serial's, printed once (by rank 0),
 and nothing is written. An exit code of 77 is a skip (no mpirun).
 """
