@@ -570,7 +570,8 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
     if (rank_of_group[g] == comm.rank()) my_groups.push_back(g);
   Bytes bytes;  // --gather: every group's result, for rank 0
   write_u64(bytes, my_groups.size());
-  std::vector<CadSweepResult> my_results;  // without --gather: kept for this rank's piece
+  std::vector<Bytes> own_groups;           // without --gather: per group, read back for its piece
+  std::vector<CadSweepResult> my_results;  // without --gather, once Gmsh is closed
   long long failed_group = 0;
   const Stopwatch sweep_clock;
   failed = std::nullopt;
@@ -579,11 +580,13 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
       CadSweepResult r = session->sweep_group(g);
       mine.hexes += r.mesh.n_hexes();
       mine.in_gmsh += r.times.in_gmsh;
+      // As bytes (one block a group), not thousands of small objects kept alive between Gmsh's
+      // allocations (holding the results themselves raised a rank's peak by a sixth).
       if (a.gather) {
         write_u64(bytes, g);
         write_group_result(bytes, r);
       } else {
-        my_results.push_back(std::move(r));
+        write_group_result(own_groups.emplace_back(), r);
       }
     });
     if (failed) {
@@ -597,6 +600,17 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   const CadClassification cls = session->classification();
   const std::vector<CadSweepGroup> all_groups = groups;
   session.reset();  // Gmsh is not needed any more
+  if (!a.gather) {
+    // This rank's own groups back from their bytes, for its piece.
+    failed = attempt([&] {
+      for (Bytes& b : own_groups) {
+        std::size_t at = 0;
+        my_results.push_back(read_group_result(b, at, cls));
+        Bytes().swap(b);
+      }
+    });
+    if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
+  }
 
   // ---- the report's figures of every rank ----
   const std::vector<double> figures = comm.allgather(mine.values());
