@@ -156,6 +156,22 @@ def same_hex20_np2(ctx):
 
 
 @case
+def same_no_cad_names_np2(ctx):
+    """--no-cad-names (the STEP read without its labels) is bound for rigidsweep-mpi too: -np 2
+    writes serial's bytes, with the volumes named volume_<tag>."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    s = subprocess.run([ctx.cli, "sweep", step, "-o", os.path.join(ctx.tmp, "s.msh"), "--no-cad-names", "-q"],
+                       capture_output=True, text=True, timeout=120)
+    check(s.returncode == 0, s.stderr)
+    p = mpirun(["sweep", step, "-o", "m.msh", "--gather", "--no-cad-names", "--report", "m.json", "-q"], 2, ctx)
+    check(p.returncode == 0, p.stderr[-800:])
+    a, b = (open(os.path.join(ctx.tmp, f), "rb").read() for f in ("s.msh", "m.msh"))
+    check(a == b, "-np 2 --no-cad-names file differs from serial's")
+    names = [v["name"] for v in json.load(open(os.path.join(ctx.tmp, "m.json")))["mpi"]["volumes"]]
+    check(names == [f"volume_{v}" for v in range(1, 13)], f"volume names {names}")
+
+
+@case
 def write_options_np2(ctx):
     """The writer's options travel: --binary with --gather is serial's binary file byte for byte;
     compressed appended .pvtu pieces and binary .msh pieces hold the same hexes as the gathered mesh
