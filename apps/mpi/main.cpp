@@ -342,6 +342,20 @@ void print_summary(const Args& a, const Merged& m, const std::vector<CadSweepGro
   fmt::print("  wrote         {}{}\n", a.output, a.report.empty() ? "" : ", " + a.report);
 }
 
+/// Reads the groups rank `rank` sent (a count, then each group's index and result) into
+/// `by_group`, starting at `at` and leaving it after them.
+/// \throw Error for a group out of range or sent twice
+void read_rank_groups(const Bytes& b, std::size_t& at, std::size_t rank,
+                      std::vector<std::optional<CadSweepResult>>& by_group, const CadClassification& cls) {
+  const std::uint64_t n = read_u64(b, at);
+  for (std::uint64_t k = 0; k < n; ++k) {
+    const std::uint64_t g = read_u64(b, at);
+    if (g >= by_group.size() || by_group[g])
+      throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, rank, g));
+    by_group[g] = read_group_result(b, at, cls);
+  }
+}
+
 int report_failure(const Comm& comm, const Failure& f) {
   if (comm.root()) {
     std::fflush(stdout);
@@ -423,13 +437,7 @@ int write_pieces(const Comm& comm, const CadSweepSpec& spec, const Args& a, cons
     std::vector<std::vector<Index>> blocks;
     for (std::size_t r = 0; r < all.size(); ++r) {
       std::size_t at = 0;
-      const std::uint64_t n = read_u64(all[r], at);
-      for (std::uint64_t k = 0; k < n; ++k) {
-        const std::uint64_t g = read_u64(all[r], at);
-        if (g >= by_group.size() || by_group[g])
-          throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, r, g));
-        by_group[g] = read_group_result(all[r], at, cls);
-      }
+      read_rank_groups(all[r], at, r, by_group, cls);
       blocks.emplace_back();
       qualities.push_back(read_quality(all[r], at, blocks.back()));
     }
@@ -665,13 +673,7 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
     std::vector<std::optional<CadSweepResult>> by_group(all_groups.size());
     for (std::size_t r = 0; r < all.size(); ++r) {
       std::size_t at = 0;
-      const std::uint64_t n = read_u64(all[r], at);
-      for (std::uint64_t k = 0; k < n; ++k) {
-        const std::uint64_t g = read_u64(all[r], at);
-        if (g >= by_group.size() || by_group[g])
-          throw Error(fmt::format("{}: rank {} sent group {} twice or out of range", kName, r, g));
-        by_group[g] = read_group_result(all[r], at, cls);
-      }
+      read_rank_groups(all[r], at, r, by_group, cls);
       Bytes().swap(all[r]);
     }
     std::vector<CadSweepResult> parts;
