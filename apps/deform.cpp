@@ -1,6 +1,9 @@
 // `rigidsweep deform MESH --handles H.json -o OUT [--report R.json] [--svg P.svg]` (docs/CLI.md).
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <cmath>
 #include <filesystem>
@@ -269,6 +272,11 @@ void run_deform(const DeformArgs& a) {
     context.untangle_enabled = a.untangle;
     context.untangle = untangled;
     context.total_seconds = total.seconds();
+#ifdef _OPENMP
+    context.threads = omp_get_max_threads();
+#else
+    context.threads = 1;
+#endif
     staged.write(a.report, [&](const fs::path& p) { write_deform_report(p, result, options, context); });
   }
   throw_if_interrupted();

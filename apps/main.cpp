@@ -66,11 +66,34 @@ void passive_openmp_wait(char** argv) {
   // Only on failure (no /proc): carry on with libgomp's default.
 }
 
+/// Where the thread count came from, for --version.
+std::string g_threads_source = "libgomp's default";
+
+/// A batch run takes the cores other processes leave free (cli::threads_for_load) unless the user
+/// chose: OMP_NUM_THREADS, or --threads (applied later, when it is parsed). serve is left alone: it
+/// runs for long, and the load when it starts says nothing about the load when it is used.
+void choose_threads([[maybe_unused]] int argc, [[maybe_unused]] char** argv) {
+#ifdef _OPENMP
+  if (std::getenv("OMP_NUM_THREADS") != nullptr) {
+    g_threads_source = "OMP_NUM_THREADS";
+    return;
+  }
+  if (argc > 1 && std::string_view(argv[1]) == "serve") return;
+  const int others = rigidsweep::cli::other_runnable_tasks();
+  if (others < 0) return;
+  const int cores = omp_get_num_procs();
+  omp_set_num_threads(rigidsweep::cli::threads_for_load(cores, others));
+  g_threads_source = fmt::format("auto: {} other runnable task{} on {} core{}", others,
+                                 others == 1 ? "" : "s", cores, cores == 1 ? "" : "s");
+#endif
+}
+
 std::string openmp_text() {
 #ifdef _OPENMP
   const char* policy = std::getenv("OMP_WAIT_POLICY");
   const char* spin = std::getenv("GOMP_SPINCOUNT");
-  return fmt::format("\nOpenMP: {} threads, wait policy {}{}", omp_get_max_threads(),
+  return fmt::format("\nOpenMP: {} thread{} ({}), wait policy {}{}", omp_get_max_threads(),
+                     omp_get_max_threads() == 1 ? "" : "s", g_threads_source,
                      policy ? policy : "libgomp's default",
                      spin ? fmt::format(", GOMP_SPINCOUNT {}", spin) : "");
 #else
@@ -111,10 +134,25 @@ int exit_code_of(rigidsweep::ErrorKind kind) {
 
 int main(int argc, char** argv) {
   passive_openmp_wait(argv);
+  choose_threads(argc, argv);
   rigidsweep::cli::install_interrupt_handlers();
   CLI::App app{description, "rigidsweep"};
   app.footer(footer);
-  app.set_version_flag("--version", full_version_text(), "Print the version and exit");
+  // Given before the subcommand; its callback runs before the subcommand's (CLI11 processes the
+  // app's options first), and before --version is printed.
+  app.add_option_function<int>(
+         "--threads",
+         []([[maybe_unused]] const int& n) {
+#ifdef _OPENMP
+           omp_set_num_threads(n);
+           g_threads_source = "--threads";
+#endif
+         },
+         "OpenMP threads (default: the cores that other running processes leave free, at least one; "
+         "OMP_NUM_THREADS also chooses). Give it before the subcommand: rigidsweep --threads 2 deform ...")
+      ->check(CLI::Range(1, 4096));
+  app.set_version_flag(
+      "--version", [] { return full_version_text(); }, "Print the version and exit");
   app.require_subcommand(1);
   app.get_formatter()->column_width(34);
 

@@ -106,6 +106,7 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
                 {"linear_solve_seconds", number(r.linear_solve_seconds)},
                 {"untangle_seconds", number(c.untangle ? c.untangle->seconds : 0.0)},
                 {"total_seconds", number(c.total_seconds)}};
+  if (c.threads > 0) j["times"]["threads"] = c.threads;
   return j.dump(2) + "\n";
 }
 

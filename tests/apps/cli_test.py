@@ -189,6 +189,43 @@ def deform_bar(ctx):
 
 
 @case
+def threads_same_bits(ctx):
+    """The output does not depend on the thread count (what lets the CLI choose it from the load),
+    and --threads / OMP_NUM_THREADS reach the run (the report's times.threads)."""
+    big_bar(ctx, nx=400, ny=100)  # 40,000 quads: 10 chunks of 4096, so the element loops do split
+    shutil.copy(ctx.ex("bar_bend90.json"), ctx.path("h.json"))
+    env0 = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+    outs = {}
+    for form in ("direct", "local-global"):
+        for t in (1, 2):
+            out = f"o_{form}_{t}.vtu"
+            p = subprocess.run([ctx.cli, "--threads", str(t), "deform", "big.obj", "--handles", "h.json", "-o", out,
+                                "--report", f"{out}.json", "--formulation", form, "-q", "--iterations", "25"],
+                               cwd=ctx.tmp, capture_output=True, text=True, env=env0, timeout=300)
+            check(p.returncode == 0, f"--threads {t} {form}: exit {p.returncode}: {p.stderr}")
+            rep = json.load(open(ctx.path(f"{out}.json")))
+            if "OpenMP: no" not in ctx.run("--version")[1]:
+                check(rep["times"]["threads"] == t, f"--threads {t}: the run used {rep['times'].get('threads')}")
+            check(rep["iterations"] == 25, f"{form}: {rep['iterations']} iterations, 25 wanted")
+            outs[(form, t)] = open(ctx.path(out), "rb").read()
+        check(outs[(form, 1)] == outs[(form, 2)], f"{form}: 1 and 2 threads wrote different meshes")
+    p = subprocess.run([ctx.cli, "deform", "big.obj", "--handles", "h.json", "-o", "e.obj", "--report", "e.json",
+                        "-q", "--iterations", "2"],
+                       cwd=ctx.tmp, capture_output=True, text=True, env={**env0, "OMP_NUM_THREADS": "1"}, timeout=300)
+    check(p.returncode == 0 and json.load(open(ctx.path("e.json")))["times"]["threads"] == 1,
+          f"OMP_NUM_THREADS=1: exit {p.returncode} {p.stderr}")
+    for env, want in ((env0, "(auto: "), ({**env0, "OMP_NUM_THREADS": "2"}, "2 threads (OMP_NUM_THREADS)")):
+        p = subprocess.run([ctx.cli, "--version"], capture_output=True, text=True, env=env, timeout=60)
+        if "OpenMP: no" in p.stdout:
+            break
+        check(p.returncode == 0 and want in p.stdout, f"--version: {p.stdout!r}")
+    rc, out, err = ctx.run("--threads", "2", "--version")
+    check(rc == 0 and ("2 threads (--threads)" in out or "OpenMP: no" in out), f"--threads 2 --version: {out!r}")
+    expect_failure(ctx, ["--threads", "0", "deform", "big.obj", "--handles", "h.json", "-o", "x.obj"], 1,
+                   "--threads", "not in range")
+
+
+@case
 def deform_formats_and_options(ctx):
     """Output by extension (read back with meshio); an "options" object; flags override it."""
     import contextlib

@@ -27,6 +27,7 @@ struct DeformReportContext {
   std::vector<std::string> notes;
   double read_seconds = 0.0;
   double total_seconds = 0.0;
+  int threads = 0;  ///< OpenMP threads of the run (0: not written)
   /// Whether inverted results are untangled (the report's "untangle" object says
   /// {"enabled": false} when not), and what make_deform_valid() did.
   bool untangle_enabled = true;
