@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -11,11 +10,9 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <rigidsweep/error.hpp>
 #include <set>
-#include <thread>
 
 #include "subcommands.hpp"
 
@@ -53,26 +50,6 @@ bool interrupt_requested() noexcept {
 
 void throw_if_interrupted() {
   if (interrupt_requested()) throw Interrupted();
-}
-
-int threads_for_load(int cores, int others) noexcept {
-  return std::max(1, cores - std::max(0, others));
-}
-
-int other_runnable_tasks() {
-  std::vector<int> running;
-  for (int k = 0; k < 5; ++k) {
-    if (k > 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    // "0.52 0.58 0.59 2/345 12345": the fourth field is runnable / all scheduling entities.
-    std::ifstream in("/proc/loadavg");
-    double l1 = 0.0, l5 = 0.0, l15 = 0.0;
-    int r = 0;
-    char slash = 0;
-    if (!(in >> l1 >> l5 >> l15 >> r >> slash) || slash != '/' || r < 1) return -1;
-    running.push_back(r - 1);
-  }
-  std::sort(running.begin(), running.end());
-  return running[running.size() / 2];
 }
 
 void print_note(std::string_view message) {

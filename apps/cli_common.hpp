@@ -34,19 +34,6 @@ bool interrupt_requested() noexcept;
 /// \throw Interrupted if a signal arrived
 void throw_if_interrupted();
 
-// ---- threads ---------------------------------------------------------------------------------
-
-/// Threads for a batch run on `cores` cores while `others` other tasks want a core: the cores they
-/// leave free, at least one. A second thread on a core another process keeps busy costs more than
-/// it gives (docs/BENCHMARKS.md "Threads on a busy machine"); the results do not depend on the
-/// count (docs/DEFORM.md "Threads").
-int threads_for_load(int cores, int others) noexcept;
-/// Tasks of other processes runnable right now, from the running count of /proc/loadavg (the
-/// median of a few reads; this process's reading thread not counted), or -1 when it cannot be read.
-/// The instantaneous count, not the load average: the average still holds the previous run's
-/// threads for a minute, and a run started right after another would talk itself down.
-int other_runnable_tasks();
-
 // ---- messages --------------------------------------------------------------------------------
 
 /// "rigidsweep: note: ..." / "rigidsweep: warning: ..." on stderr.

@@ -66,27 +66,9 @@ void passive_openmp_wait(char** argv) {
   // Only on failure (no /proc): carry on with libgomp's default.
 }
 
-/// Where the thread count came from, for --version.
-std::string g_threads_source = "libgomp's default";
-
-/// A batch run takes the cores other processes leave free (cli::threads_for_load) unless the user
-/// chose: OMP_NUM_THREADS, or --threads (applied later, when it is parsed). serve is left alone: it
-/// runs for long, and the load when it starts says nothing about the load when it is used.
-void choose_threads([[maybe_unused]] int argc, [[maybe_unused]] char** argv) {
-#ifdef _OPENMP
-  if (std::getenv("OMP_NUM_THREADS") != nullptr) {
-    g_threads_source = "OMP_NUM_THREADS";
-    return;
-  }
-  if (argc > 1 && std::string_view(argv[1]) == "serve") return;
-  const int others = rigidsweep::cli::other_runnable_tasks();
-  if (others < 0) return;
-  const int cores = omp_get_num_procs();
-  omp_set_num_threads(rigidsweep::cli::threads_for_load(cores, others));
-  g_threads_source = fmt::format("auto: {} other runnable task{} on {} core{}", others,
-                                 others == 1 ? "" : "s", cores, cores == 1 ? "" : "s");
-#endif
-}
+/// Where the thread count came from, for --version (--threads sets it when it is parsed).
+std::string g_threads_source =
+    std::getenv("OMP_NUM_THREADS") != nullptr ? "OMP_NUM_THREADS" : "all cores: OpenMP's default";
 
 std::string openmp_text() {
 #ifdef _OPENMP
@@ -134,7 +116,6 @@ int exit_code_of(rigidsweep::ErrorKind kind) {
 
 int main(int argc, char** argv) {
   passive_openmp_wait(argv);
-  choose_threads(argc, argv);
   rigidsweep::cli::install_interrupt_handlers();
   CLI::App app{description, "rigidsweep"};
   app.footer(footer);
@@ -148,8 +129,8 @@ int main(int argc, char** argv) {
            g_threads_source = "--threads";
 #endif
          },
-         "OpenMP threads (default: the cores that other running processes leave free, at least one; "
-         "OMP_NUM_THREADS also chooses). Give it before the subcommand: rigidsweep --threads 2 deform ...")
+         "OpenMP threads (default: OMP_NUM_THREADS, else all cores; the results are the same for any "
+         "count). Give it before the subcommand: rigidsweep --threads 1 deform ...")
       ->check(CLI::Range(1, 4096));
   app.set_version_flag(
       "--version", [] { return full_version_text(); }, "Print the version and exit");

@@ -3,17 +3,16 @@
 # (examples/bar_bend90.json's handle boxes), 1 and 2 OpenMP threads, with the wait policy the CLI
 # now sets (passive) and with libgomp's own default (GOMP_SPINCOUNT=300000 keeps it: the CLI leaves
 # the environment alone when a spin count is given), while BUSY processes keep the cores busy.
-# "auto" is the CLI's own choice (no OMP_NUM_THREADS: the cores that other runnable tasks leave
-# free when the run starts; docs/CLI.md "Threads"), i.e. what a user gets.
+# "cli" runs without OMP_NUM_THREADS: what a user gets.
 # Runs alternate, so the machine's drift hits every configuration alike; ratios, not seconds.
 #   bench/threads_busy.sh CLI [VERTICES] [ROUNDS] [BUSY] [CONFIGS]
-# (defaults 100000 3 2 "1 passive,2 passive,auto passive,1 default,2 default")
+# (defaults 100000 3 2 "1 passive,2 passive,1 default,2 default")
 set -euo pipefail
 cli=${1:?usage: bench/threads_busy.sh path/to/rigidsweep [vertices] [rounds] [busy processes]}
 n=${2:-100000}
 rounds=${3:-3}
 busy=${4:-2}
-IFS=, read -r -a configs <<<"${5:-1 passive,2 passive,auto passive,1 default,2 default}"
+IFS=, read -r -a configs <<<"${5:-1 passive,2 passive,1 default,2 default}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 tmp=$(mktemp -d)
 burners=()
@@ -51,12 +50,12 @@ done
 
 declare -A times
 echo "rigidsweep deform, $verts vertices, $busy busy processes, load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "the CLI's choice with the busy processes running: $(env -u OMP_NUM_THREADS "$cli" --version | grep OpenMP)"
+echo "the CLI without OMP_NUM_THREADS: $(env -u OMP_NUM_THREADS "$cli" --version | grep OpenMP)"
 for ((r = 1; r <= rounds; ++r)); do
   for c in "${configs[@]}"; do
     read -r t policy <<<"$c"
     envs=(-u OMP_NUM_THREADS)
-    [ "$t" != auto ] && envs+=(OMP_NUM_THREADS="$t")
+    [ "$t" != cli ] && envs+=(OMP_NUM_THREADS="$t")
     [ "$policy" = default ] && envs+=(GOMP_SPINCOUNT=300000)
     start=$(date +%s.%N)
     env "${envs[@]}" "$cli" deform "$tmp/bar.obj" --handles "$here/examples/bar_bend90.json" -o "$tmp/out.obj" -q

@@ -100,27 +100,5 @@ TEST(ShortNumber, ReadableForms) {
   EXPECT_EQ(short_number(0.0), "0");
 }
 
-TEST(Threads, TheCoresOthersLeaveFreeAtLeastOne) {
-  EXPECT_EQ(threads_for_load(2, 0), 2);
-  EXPECT_EQ(threads_for_load(2, 1), 1);  // another process keeps one core busy
-  EXPECT_EQ(threads_for_load(2, 9), 1);
-  EXPECT_EQ(threads_for_load(8, 3), 5);
-  EXPECT_EQ(threads_for_load(1, 0), 1);
-  EXPECT_EQ(threads_for_load(4, -1), 4);  // unreadable count: no others assumed
-}
-
-TEST(Threads, RunnableTasksAreReadOnLinux) {
-  if (!fs::exists("/proc/loadavg")) GTEST_SKIP() << "no /proc/loadavg";
-  // This process is running while it reads, and is not counted: the count is never negative, and
-  // far below the number of scheduling entities the same line reports.
-  const int others = other_runnable_tasks();
-  EXPECT_GE(others, 0);
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c, running;
-  in >> a >> b >> c >> running;
-  const int all = std::stoi(running.substr(running.find('/') + 1));
-  EXPECT_LT(others, all);
-}
-
 }  // namespace
 }  // namespace rigidsweep::cli

@@ -190,8 +190,8 @@ def deform_bar(ctx):
 
 @case
 def threads_same_bits(ctx):
-    """The output does not depend on the thread count (what lets the CLI choose it from the load),
-    and --threads / OMP_NUM_THREADS reach the run (the report's times.threads)."""
+    """The output does not depend on the thread count, and --threads / OMP_NUM_THREADS reach the run
+    (the report's times.threads)."""
     big_bar(ctx, nx=400, ny=100)  # 40,000 quads: 10 chunks of 4096, so the element loops do split
     shutil.copy(ctx.ex("bar_bend90.json"), ctx.path("h.json"))
     env0 = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
@@ -214,7 +214,7 @@ def threads_same_bits(ctx):
                        cwd=ctx.tmp, capture_output=True, text=True, env={**env0, "OMP_NUM_THREADS": "1"}, timeout=300)
     check(p.returncode == 0 and json.load(open(ctx.path("e.json")))["times"]["threads"] == 1,
           f"OMP_NUM_THREADS=1: exit {p.returncode} {p.stderr}")
-    for env, want in ((env0, "(auto: "), ({**env0, "OMP_NUM_THREADS": "2"}, "2 threads (OMP_NUM_THREADS)")):
+    for env, want in ((env0, "(all cores: OpenMP's default)"), ({**env0, "OMP_NUM_THREADS": "2"}, "2 threads (OMP_NUM_THREADS)")):
         p = subprocess.run([ctx.cli, "--version"], capture_output=True, text=True, env=env, timeout=60)
         if "OpenMP: no" in p.stdout:
             break
