@@ -20,6 +20,7 @@
 #include <climits>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <new>
 #include <nlohmann/json.hpp>
@@ -149,6 +150,35 @@ public:
     return all;
   }
 
+  /// Every rank sends out[r] to rank r (any size: chunks of at most 1 GiB). \returns, per rank,
+  /// what it sent to this one (this rank's own out[rank] moved through).
+  std::vector<Bytes> exchange(std::vector<Bytes> out) const {
+    constexpr std::uint64_t chunk = 1ull << 30;
+    const std::size_t n = static_cast<std::size_t>(size_);
+    out.resize(n);
+    std::vector<std::uint64_t> send_n(n), recv_n(n);
+    for (std::size_t r = 0; r < n; ++r) send_n[r] = out[r].size();
+    MPI_Alltoall(send_n.data(), 1, MPI_UINT64_T, recv_n.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+    std::vector<Bytes> in(n);
+    std::vector<MPI_Request> req;
+    for (std::size_t r = 0; r < n; ++r) {
+      if (static_cast<int>(r) == rank_) continue;
+      in[r].resize(recv_n[r]);
+      for (std::uint64_t at = 0; at < recv_n[r]; at += chunk)
+        MPI_Irecv(in[r].data() + at, static_cast<int>(std::min(chunk, recv_n[r] - at)), MPI_BYTE,
+                  static_cast<int>(r), 3, MPI_COMM_WORLD, &req.emplace_back());
+    }
+    for (std::size_t r = 0; r < n; ++r) {
+      if (static_cast<int>(r) == rank_) continue;
+      for (std::uint64_t at = 0; at < send_n[r]; at += chunk)
+        MPI_Isend(out[r].data() + at, static_cast<int>(std::min(chunk, send_n[r] - at)), MPI_BYTE,
+                  static_cast<int>(r), 3, MPI_COMM_WORLD, &req.emplace_back());
+    }
+    MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
+    in[static_cast<std::size_t>(rank_)] = std::move(out[static_cast<std::size_t>(rank_)]);
+    return in;
+  }
+
   /// Every rank's bytes, on every rank (small ones: names).
   std::vector<Bytes> allgather(const Bytes& mine) const {
     int n = static_cast<int>(mine.size());
@@ -226,7 +256,9 @@ constexpr std::size_t kFigures = 6;
 
 struct Merged {
   CadSweepResult result;
-  std::vector<int> rank_of_group;
+  std::vector<int> rank_of_group;  // a split group: the rank of its surface stage
+  std::vector<char> split;
+  std::vector<int> rank_of_volume;         // the rank that filled each volume
   std::vector<std::vector<double>> ranks;  // per rank: RankFigures::values()
   double gather_seconds = 0.0, write_seconds = 0.0, total_seconds = 0.0;
   QualityReport quality;
@@ -257,15 +289,22 @@ std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m
           j["quality"]["worst"][k]["volume"] = cls.volumes[static_cast<std::size_t>(b)].name;
       }
   }
-  std::vector<int> rank_of_volume(cls.volumes.size(), -1);
+  const std::vector<int>& rank_of_volume = m.rank_of_volume;
   nlohmann::ordered_json jg = nlohmann::ordered_json::array();
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    nlohmann::ordered_json names = nlohmann::ordered_json::array();
+    nlohmann::ordered_json names = nlohmann::ordered_json::array(), ranks = nlohmann::ordered_json::array();
     for (std::size_t v : groups[g].volumes) {
       names.push_back(cls.volumes[v].name);
-      rank_of_volume[v] = m.rank_of_group[g];
+      ranks.push_back(rank_of_volume[v]);
     }
-    jg.push_back({{"group", g}, {"volumes", names}, {"cost", groups[g].cost}, {"rank", m.rank_of_group[g]}});
+    nlohmann::ordered_json e = {{"group", g},
+                                {"volumes", names},
+                                {"cost", groups[g].cost},
+                                {"rank", m.rank_of_group[g]},
+                                {"split", m.split[g] != 0}};
+    // A split group: "rank" ran its surface stage (and assembled it), "volume_ranks" filled its volumes.
+    if (m.split[g]) e["volume_ranks"] = ranks;
+    jg.push_back(e);
   }
   nlohmann::ordered_json jv = nlohmann::ordered_json::array();
   for (const CadVolumeReport& v : m.result.volumes) {
@@ -315,9 +354,11 @@ void print_summary(const Args& a, const Merged& m, const std::vector<CadSweepGro
   fmt::print("  model         {} volume{} in {} group{}, size {}\n", cls.volumes.size(),
              cls.volumes.size() == 1 ? "" : "s", groups.size(), groups.size() == 1 ? "" : "s",
              cli::short_number(cls.size));
-  std::vector<int> rank_of_volume(cls.volumes.size(), -1);
+  const std::vector<int>& rank_of_volume = m.rank_of_volume;
   for (std::size_t g = 0; g < groups.size(); ++g)
-    for (std::size_t v : groups[g].volumes) rank_of_volume[v] = m.rank_of_group[g];
+    if (m.split[g])
+      fmt::print("  group {}       split: {} volumes, surfaces on rank {}, interiors over the ranks\n", g,
+                 groups[g].volumes.size(), m.rank_of_group[g]);
   for (const CadVolumeReport& v : m.result.volumes) {
     std::size_t i = 0;
     while (i + 1 < cls.volumes.size() && cls.volumes[i].volume != v.classification.volume) ++i;
@@ -604,40 +645,144 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   });
   if (const auto f = comm.agree(failed)) return report_failure(comm, *f);
 
-  // ---- each rank sweeps its groups ----
+  // ---- the plan: whole groups, and for a group too large for one rank's share its surface
+  // stage on one rank (its owner) and its volumes' interiors over the ranks (docs/MPI.md) ----
   const std::vector<CadSweepGroup>& groups = session->groups();
-  const std::vector<int> rank_of_group = assign_groups_to_ranks(groups, comm.size());
+  CadSplitOptions split_options;
+  // Second-order nodes need the surface meshes and the whole group's mesh together: such groups stay whole.
+  split_options.enabled = spec.element == HexElement::hex8;
+  const CadRankPlan plan =
+      plan_cad_ranks(groups, session->classification().volumes.size(), comm.size(), split_options);
+  // Failure keys in serial order: group by group; within a split group its surface stage (0), its
+  // volumes in stack order (1 + position), its assembly (last).
+  long long per_group = 2;
+  for (const CadSweepGroup& g : groups)
+    per_group = std::max(per_group, static_cast<long long>(g.volumes.size()) + 2);
+  long long failed_key = LLONG_MAX;
+  failed = std::nullopt;
+  const auto run_item = [&](long long key, auto&& f) {
+    if (key > failed_key) return;  // an earlier failure on this rank decides already
+    if (auto e = attempt(f)) {
+      failed = std::move(e);
+      failed_key = key;
+    }
+  };
+  std::map<std::size_t, Bytes> swept;            // group -> its result as bytes (whole, or assembled)
+  std::map<std::size_t, CadGroupSurface> owned;  // split groups whose surface stage ran here
+  std::vector<Bytes> to_fill(static_cast<std::size_t>(comm.size()));
+  const Stopwatch sweep_clock;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    if (plan.group_rank[g] != comm.rank()) continue;
+    run_item(static_cast<long long>(g) * per_group, [&] {
+      if (!plan.split[g]) {
+        CadSweepResult r = session->sweep_group(g);
+        mine.hexes += static_cast<double>(r.mesh.n_hexes());
+        mine.in_gmsh += r.times.in_gmsh;
+        // As bytes (one block a group), not thousands of small objects kept alive between Gmsh's
+        // allocations (holding the results themselves raised a rank's peak by a sixth).
+        write_group_result(swept[g], r);
+        return;
+      }
+      CadGroupSurface s = session->sweep_group_surfaces(g);
+      mine.in_gmsh += s.times.in_gmsh;
+      for (std::size_t p = 0; p < s.volumes.size(); ++p) {
+        CadVolumeSurface& v = s.volumes[p];
+        Bytes& b = to_fill[static_cast<std::size_t>(plan.volume_rank[v.volume])];
+        write_u64(b, g);
+        write_u64(b, p);
+        write_volume_surface(b, v);
+        CadVolumeSurface kept;  // the assembly reads only these
+        kept.volume = v.volume;
+        kept.interior_first = v.interior_first;
+        v = std::move(kept);
+      }
+      owned[g] = std::move(s);
+    });
+  }
+  // ---- split groups: each volume's surfaces to the rank that fills it, its interior back ----
+  std::vector<Bytes> received = comm.exchange(std::move(to_fill));
+  struct Fill {
+    std::size_t group, position;
+    CadVolumeSurface surface;
+  };
+  std::vector<Fill> fills;
+  std::vector<Bytes> to_owner(static_cast<std::size_t>(comm.size()));
+  run_item(-1, [&] {
+    for (Bytes& b : received) {
+      std::size_t at = 0;
+      while (at < b.size()) {
+        Fill f;
+        f.group = read_u64(b, at);
+        f.position = read_u64(b, at);
+        f.surface = read_volume_surface(b, at, session->classification());
+        if (f.group >= groups.size() || !plan.split[f.group])
+          throw Error(fmt::format("{}: rank {} was sent a volume of group {}", kName, comm.rank(), f.group));
+        fills.push_back(std::move(f));
+      }
+      Bytes().swap(b);
+    }
+  });
+  std::sort(fills.begin(), fills.end(), [](const Fill& x, const Fill& y) {
+    return std::pair(x.group, x.position) < std::pair(y.group, y.position);
+  });
+  for (Fill& f : fills)
+    run_item(static_cast<long long>(f.group) * per_group + 1 + static_cast<long long>(f.position), [&] {
+      const CadVolumeInterior v =
+          sweep_volume_interior(session->spec(), session->classification(), f.surface);
+      f.surface = CadVolumeSurface();
+      mine.hexes += static_cast<double>(v.hexes.size());
+      Bytes& b = to_owner[static_cast<std::size_t>(plan.group_rank[f.group])];
+      write_u64(b, f.group);
+      write_u64(b, f.position);
+      write_volume_interior(b, v);
+    });
+  fills.clear();
+  received = comm.exchange(std::move(to_owner));
+  std::map<std::size_t, std::vector<CadVolumeInterior>> interiors;
+  run_item(-1, [&] {
+    for (Bytes& b : received) {
+      std::size_t at = 0;
+      while (at < b.size()) {
+        const std::uint64_t g = read_u64(b, at);
+        read_u64(b, at);  // its position: the assembly orders by the volumes' first hexes
+        if (!owned.count(g))
+          throw Error(fmt::format("{}: rank {} was sent an interior of group {}", kName, comm.rank(), g));
+        interiors[g].push_back(read_volume_interior(b, at, session->classification()));
+      }
+      Bytes().swap(b);
+    }
+  });
+  for (auto& [g, s] : owned) {
+    // A volume that failed elsewhere sent nothing: that failure is agreed on below.
+    if (interiors[g].size() != s.volumes.size()) continue;
+    run_item(static_cast<long long>(g) * per_group + per_group - 1, [&] {
+      CadSweepResult r = assemble_cad_group(std::move(s), std::move(interiors[g]), session->classification());
+      write_group_result(swept[g], r);
+    });
+  }
+  owned.clear();
+  interiors.clear();
   std::vector<std::size_t> my_groups;
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    if (rank_of_group[g] == comm.rank()) my_groups.push_back(g);
+  for (const auto& [g, b] : swept) my_groups.push_back(g);
   Bytes bytes;  // --gather: every group's result, for rank 0
   write_u64(bytes, my_groups.size());
   std::vector<Bytes> own_groups;           // without --gather: per group, read back for its piece
   std::vector<CadSweepResult> my_results;  // without --gather, once Gmsh is closed
-  long long failed_group = 0;
-  const Stopwatch sweep_clock;
-  failed = std::nullopt;
-  for (std::size_t g : my_groups) {
-    failed = attempt([&] {
-      CadSweepResult r = session->sweep_group(g);
-      mine.hexes += r.mesh.n_hexes();
-      mine.in_gmsh += r.times.in_gmsh;
-      // As bytes (one block a group), not thousands of small objects kept alive between Gmsh's
-      // allocations (holding the results themselves raised a rank's peak by a sixth).
-      if (a.gather) {
-        write_u64(bytes, g);
-        write_group_result(bytes, r);
-      } else {
-        write_group_result(own_groups.emplace_back(), r);
-      }
-    });
-    if (failed) {
-      failed_group = static_cast<long long>(g);
-      break;
+  for (auto& [g, b] : swept) {
+    if (a.gather) {
+      write_u64(bytes, g);
+      bytes.insert(bytes.end(), b.begin(), b.end());
+    } else {
+      own_groups.push_back(std::move(b));
     }
+    Bytes().swap(b);
   }
+  swept.clear();
+  const long long failed_group = failed_key;
   mine.sweep = sweep_clock.seconds();
-  mine.groups = static_cast<double>(my_groups.size());
+  mine.groups = 0.0;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    if (plan.group_rank[g] == comm.rank()) mine.groups += 1.0;
   if (const auto f = comm.agree(failed, failed_group)) return report_failure(comm, *f);
   const CadClassification cls = session->classification();
   const std::vector<CadSweepGroup> all_groups = groups;
@@ -657,7 +802,9 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   // ---- the report's figures of every rank ----
   const std::vector<double> figures = comm.allgather(mine.values());
   Merged m;
-  m.rank_of_group = rank_of_group;
+  m.rank_of_group = plan.group_rank;
+  m.split = plan.split;
+  m.rank_of_volume = plan.volume_rank;
   for (int r = 0; r < comm.size(); ++r)
     m.ranks.emplace_back(
         figures.begin() + static_cast<std::ptrdiff_t>(kFigures * static_cast<std::size_t>(r)),

@@ -13,7 +13,7 @@ namespace {
 
 // Eigen's fixed-size vectors declare their copy constructor, but are three doubles in a row.
 template <class T>
-constexpr bool plain = std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3>;
+constexpr bool plain = std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3> || std::is_same_v<T, Vec2>;
 
 template <class T>
 void put(Bytes& out, const T& v) {
@@ -142,7 +142,148 @@ void get_stats(Reader& r, MetricStats& s) {
   r.get(s.argmax);
 }
 
+void put_volume_report(Bytes& out, const CadVolumeReport& v) {
+  put(out, v.classification.volume);
+  put(out, v.source_quads);
+  put(out, v.layers);
+  put(out, v.hexes);
+  put(out, v.source_mesh);
+  put_stage(out, v.projection);
+  put(out, v.min_scaled_jacobian);
+  put(out, v.worst_hex);
+  put(out, v.per_layer_min_sj);
+  put(out, v.per_layer_mean_sj);
+  put(out, v.source_face_min_planar_sj);
+  put(out, v.end_face_min_planar_sj);
+  put(out, v.interior_layers_ok);
+  put(out, v.worst_interior_layer);
+  put(out, v.notes);
+}
+
+void get_volume_report(Reader& r, CadVolumeReport& v, const CadClassification& cls) {
+  const int tag = r.get<int>();
+  bool found = false;
+  for (const CadVolumeClass& c : cls.volumes)
+    if (c.volume == tag) {
+      v.classification = c;
+      found = true;
+    }
+  if (!found)
+    throw Error(fmt::format("rigidsweep-mpi: a gathered result names volume {}, which rank 0 lacks", tag));
+  r.get(v.source_quads);
+  r.get(v.layers);
+  r.get(v.hexes);
+  r.get(v.source_mesh);
+  get_stage(r, v.projection);
+  r.get(v.min_scaled_jacobian);
+  r.get(v.worst_hex);
+  r.get(v.per_layer_min_sj);
+  r.get(v.per_layer_mean_sj);
+  r.get(v.source_face_min_planar_sj);
+  r.get(v.end_face_min_planar_sj);
+  r.get(v.interior_layers_ok);
+  r.get(v.worst_interior_layer);
+  r.get(v.notes);
+}
+
+void put_face_group(Bytes& out, const FaceGroup& g) {
+  put(out, g.name);
+  put(out, g.quads);
+  put(out, g.hex);
+  put(out, g.local_face);
+}
+
+void get_face_group(Reader& r, FaceGroup& g) {
+  r.get(g.name);
+  r.get(g.quads);
+  r.get(g.hex);
+  r.get(g.local_face);
+}
+
+std::size_t checked_volume(std::uint64_t v, const CadClassification& cls) {
+  if (v >= cls.volumes.size())
+    throw Error(fmt::format("rigidsweep-mpi: a split group's part names volume index {} of {}", v,
+                            cls.volumes.size()));
+  return static_cast<std::size_t>(v);
+}
+
 }  // namespace
+
+void write_volume_surface(Bytes& out, const CadVolumeSurface& s) {
+  put(out, static_cast<std::uint64_t>(s.volume));
+  put(out, s.layers);
+  put(out, s.band_start);
+  put(out, s.x);
+  put(out, s.id);
+  put(out, s.interior_first);
+  put(out, s.hex_first);
+  put(out, s.quads);
+  put(out, s.source);
+  put(out, s.target);
+  put(out, s.boundary);
+  put(out, s.inner);
+  put(out, s.rings);
+  put(out, s.flat);
+  put(out, s.side_face);
+  put_volume_report(out, s.report);
+}
+
+CadVolumeSurface read_volume_surface(const Bytes& in, std::size_t& at, const CadClassification& cls) {
+  Reader r{in, at};
+  CadVolumeSurface s;
+  s.volume = checked_volume(r.get<std::uint64_t>(), cls);
+  r.get(s.layers);
+  r.get(s.band_start);
+  r.get(s.x);
+  r.get(s.id);
+  r.get(s.interior_first);
+  r.get(s.hex_first);
+  r.get(s.quads);
+  r.get(s.source);
+  r.get(s.target);
+  r.get(s.boundary);
+  r.get(s.inner);
+  r.get(s.rings);
+  r.get(s.flat);
+  r.get(s.side_face);
+  get_volume_report(r, s.report, cls);
+  return s;
+}
+
+void write_volume_interior(Bytes& out, const CadVolumeInterior& v) {
+  put(out, static_cast<std::uint64_t>(v.volume));
+  put(out, v.interior_first);
+  put(out, v.hex_first);
+  put(out, v.x);
+  put(out, v.hexes);
+  put(out, v.layer);
+  put(out, v.face_tags);
+  put(out, static_cast<std::uint64_t>(v.faces.size()));
+  for (const FaceGroup& g : v.faces) put_face_group(out, g);
+  put(out, v.scaled_jacobian);
+  put_volume_report(out, v.report);
+  put(out, v.times);
+}
+
+CadVolumeInterior read_volume_interior(const Bytes& in, std::size_t& at, const CadClassification& cls) {
+  Reader r{in, at};
+  CadVolumeInterior v;
+  v.volume = checked_volume(r.get<std::uint64_t>(), cls);
+  r.get(v.interior_first);
+  r.get(v.hex_first);
+  r.get(v.x);
+  r.get(v.hexes);
+  r.get(v.layer);
+  r.get(v.face_tags);
+  const auto n = r.get<std::uint64_t>();
+  r.need(static_cast<std::size_t>(n));  // every group takes at least 8 bytes
+  v.faces.resize(static_cast<std::size_t>(n));
+  for (FaceGroup& g : v.faces) get_face_group(r, g);
+  r.get(v.scaled_jacobian);
+  get_volume_report(r, v.report, cls);
+  r.get(v.times);
+  return v;
+}
 
 void write_quality(Bytes& out, const QualityReport& q, const std::vector<Index>& worst_block) {
   for (std::size_t n : {q.n_elements, q.n_hexes, q.n_quads, q.n_triangles, q.n_inverted})
@@ -282,12 +423,7 @@ void write_group_result(Bytes& out, const CadSweepResult& res) {
   put(out, m.layer);
   put(out, m.block);
   put(out, static_cast<std::uint64_t>(m.surfaces.size()));
-  for (const FaceGroup& g : m.surfaces) {
-    put(out, g.name);
-    put(out, g.quads);
-    put(out, g.hex);
-    put(out, g.local_face);
-  }
+  for (const FaceGroup& g : m.surfaces) put_face_group(out, g);
   put(out, static_cast<std::uint64_t>(m.node_sets.size()));
   for (const NodeGroup& g : m.node_sets) {
     put(out, g.name);
@@ -300,23 +436,7 @@ void write_group_result(Bytes& out, const CadSweepResult& res) {
   }
   put(out, res.surface_face);
   put(out, static_cast<std::uint64_t>(res.volumes.size()));
-  for (const CadVolumeReport& v : res.volumes) {
-    put(out, v.classification.volume);
-    put(out, v.source_quads);
-    put(out, v.layers);
-    put(out, v.hexes);
-    put(out, v.source_mesh);
-    put_stage(out, v.projection);
-    put(out, v.min_scaled_jacobian);
-    put(out, v.worst_hex);
-    put(out, v.per_layer_min_sj);
-    put(out, v.per_layer_mean_sj);
-    put(out, v.source_face_min_planar_sj);
-    put(out, v.end_face_min_planar_sj);
-    put(out, v.interior_layers_ok);
-    put(out, v.worst_interior_layer);
-    put(out, v.notes);
-  }
+  for (const CadVolumeReport& v : res.volumes) put_volume_report(out, v);
   put(out, res.times);
   put(out, res.notes);
   put(out, res.high_order);
@@ -333,12 +453,7 @@ CadSweepResult read_group_result(const Bytes& in, std::size_t& at, const CadClas
   r.get(m.layer);
   r.get(m.block);
   m.surfaces.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
-  for (FaceGroup& g : m.surfaces) {
-    r.get(g.name);
-    r.get(g.quads);
-    r.get(g.hex);
-    r.get(g.local_face);
-  }
+  for (FaceGroup& g : m.surfaces) get_face_group(r, g);
   m.node_sets.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
   for (NodeGroup& g : m.node_sets) {
     r.get(g.name);
@@ -351,31 +466,7 @@ CadSweepResult read_group_result(const Bytes& in, std::size_t& at, const CadClas
   }
   r.get(res.surface_face);
   res.volumes.resize(static_cast<std::size_t>(r.get<std::uint64_t>()));
-  for (CadVolumeReport& v : res.volumes) {
-    const int tag = r.get<int>();
-    bool found = false;
-    for (const CadVolumeClass& c : cls.volumes)
-      if (c.volume == tag) {
-        v.classification = c;
-        found = true;
-      }
-    if (!found)
-      throw Error(fmt::format("rigidsweep-mpi: a gathered result names volume {}, which rank 0 lacks", tag));
-    r.get(v.source_quads);
-    r.get(v.layers);
-    r.get(v.hexes);
-    r.get(v.source_mesh);
-    get_stage(r, v.projection);
-    r.get(v.min_scaled_jacobian);
-    r.get(v.worst_hex);
-    r.get(v.per_layer_min_sj);
-    r.get(v.per_layer_mean_sj);
-    r.get(v.source_face_min_planar_sj);
-    r.get(v.end_face_min_planar_sj);
-    r.get(v.interior_layers_ok);
-    r.get(v.worst_interior_layer);
-    r.get(v.notes);
-  }
+  for (CadVolumeReport& v : res.volumes) get_volume_report(r, v, cls);
   r.get(res.times);
   r.get(res.notes);
   r.get(res.high_order);

@@ -5,6 +5,7 @@
 // second-order figures. Doubles are copied bit for bit, so a gathered mesh is the one swept.
 #include <cstdint>
 #include <rigidsweep/quality/report.hpp>
+#include <rigidsweep/sweep/cad_session.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
 #include <vector>
 
@@ -21,6 +22,13 @@ void write_group_result(Bytes& out, const CadSweepResult& r);
 /// Reads one result written by write_group_result() at `at` (moved past it).
 /// \throw Error (internal) for truncated or malformed bytes
 CadSweepResult read_group_result(const Bytes& in, std::size_t& at, const CadClassification& cls);
+
+/// A split group's pieces (docs/MPI.md "Split groups"): one volume's surface data, from the
+/// group's owner to the rank that fills it, and the volume's interior, back to the owner.
+void write_volume_surface(Bytes& out, const CadVolumeSurface& s);
+CadVolumeSurface read_volume_surface(const Bytes& in, std::size_t& at, const CadClassification& cls);
+void write_volume_interior(Bytes& out, const CadVolumeInterior& v);
+CadVolumeInterior read_volume_interior(const Bytes& in, std::size_t& at, const CadClassification& cls);
 
 /// A quality report (without per-element metrics), doubles bit for bit, and `worst_block` (the
 /// blocks of its worst elements), for the merged report of the pieces (apps/mpi/quality_merge.hpp).

@@ -165,20 +165,22 @@ std::vector<Index> split_layers(const CadTopology& topo, const CadVolumeClass& c
 
 class CadSweeper {
 public:
-  CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadSweepResult& result, GmshClock& clock)
-      : spec_(spec), cls_(cls), res_(result), clock_(clock), topo_(cls.topology) {}
+  CadSweeper(const CadSweepSpec& spec, CadClassification& cls, CadGroupSurface& out, GmshClock& clock)
+      : spec_(spec), cls_(cls), out_(out), clock_(clock), topo_(cls.topology) {}
 
-  /// Sweeps the volumes `vols` (indices into the classification: one group, or several that
-  /// share no CAD entity with the others), from a fresh node store.
+  /// The surface stage of the volumes `vols` (indices into the classification: one group, or
+  /// several that share no CAD entity with the others), from a fresh node store: every surface
+  /// mesh, and per volume what its volume stage (sweep_volume_interior) reads.
   void run(const std::vector<std::size_t>& vols);
-  /// Second-order nodes (after run()): mid nodes of edges along a CAD curve, and of edges and
-  /// faces of the caps' and linking faces' quads, projected onto that curve or surface.
-  HighOrderReport second_order(HexElement element);
+  /// Second-order nodes (after run(), on the group's assembled mesh): mid nodes of edges along a
+  /// CAD curve, and of edges and faces of the caps' and linking faces' quads, projected onto that
+  /// curve or surface.
+  HighOrderReport second_order(HexMesh& mesh, HexElement element);
 
 private:
   const CadSweepSpec& spec_;
   CadClassification& cls_;
-  CadSweepResult& res_;
+  CadGroupSurface& out_;
   GmshClock& clock_;
   const CadTopology& topo_;
   NodeStore nodes_;
@@ -326,7 +328,10 @@ private:
   void optimise_cap(int face, const CapMesh& cap);
   void side_runs(const CadVolumeClass& c, const std::vector<Index>& band_layers);
   void linking_grid(const LinkingFace& l, Index L, const std::string& vol);
-  void sweep_volume(std::size_t vi);
+  void surface_volume(std::size_t vi);
+  std::vector<std::vector<Index>> surface_ids_;  // per volume: its local surface nodes in the store
+  std::vector<std::size_t> ends_;                // per volume: the store's size after its surface
+  std::vector<Index> gid_;                       // store -> the group's numbering
 };
 
 void CadSweeper::mesh_sources(const std::vector<int>& faces, double size) {
@@ -464,7 +469,7 @@ void CadSweeper::optimise_cap(int face, const CapMesh& cap) {
   if (r.moves == 0) return;
   for (std::size_t k = 0; k < x.size(); ++k)
     if (x[k] != flat.points[k]) nodes_.x[sz(cap.nodes[k])] = fr.to3(x[k]);
-  res_.notes.push_back(
+  out_.notes.push_back(
       fmt::format("source face {}: Gmsh's quads shape-optimised, min planar SJ {:.3f} -> {:.3f}", face,
                   r.min_sj_before, r.min_sj_after));
 }
@@ -624,7 +629,7 @@ void CadSweeper::linking_grid(const LinkingFace& l, Index L, const std::string& 
   grids_[l.face] = std::move(g);
 }
 
-void CadSweeper::sweep_volume(std::size_t vi) {
+void CadSweeper::surface_volume(std::size_t vi) {
   const CadVolumeClass& c = cls_.volumes[vi];
   const std::vector<Index> band_layers = split_layers(topo_, c, cls_.layers[vi]);
   std::vector<Index> band_start{0};
@@ -688,7 +693,7 @@ void CadSweeper::sweep_volume(std::size_t vi) {
   }
   std::sort(boundary.begin(), boundary.end());
   const auto ring_node = [&](Index k, Index j) { return ring[sz(k)][sz(j)]; };
-  res_.times.linking += w.seconds();
+  out_.times.linking += w.seconds();
   w.restart();
 
   // ---- the source mesh flattened, and the target boundary in the same plane ----
@@ -796,233 +801,57 @@ void CadSweeper::sweep_volume(std::size_t vi) {
     rep.source_face_min_planar_sj = planar_min(flat.points);
     rep.end_face_min_planar_sj = planar_min(end2);
   }
-  res_.times.projection += w.seconds();
-  w.restart();
+  out_.times.projection += w.seconds();
 
-  // ---- interior layers: the linear blend, corrected by the rings' offset (affine part exact,
-  // the rest spread by a Laplace solve over the source mesh) ----
-  std::vector<std::vector<Index>> layer_ids(sz(L + 1), std::vector<Index>(sz(nl), -1));
-  reserve_more(nodes_.x, inner.size() * sz(L));
-  for (Index k = 0; k < nl; ++k) {
-    layer_ids[0][sz(k)] = src.nodes[sz(k)];
-    layer_ids[sz(L)][sz(k)] = tgt.nodes[sz(k)];
-  }
-  for (Index j = 1; j < L; ++j)
-    for (Index k : boundary) layer_ids[sz(j)][sz(k)] = ring_node(k, j);
-  if (L >= 2 && !inner.empty()) {
-    std::vector<Index> slot(sz(nl), -1);
-    for (std::size_t k = 0; k < inner.size(); ++k) slot[sz(inner[k])] = static_cast<Index>(k);
-    std::vector<Eigen::Triplet<double>> trip;
-    std::vector<std::vector<std::pair<Index, double>>> to_boundary(inner.size());
-    std::set<std::pair<Index, Index>> edges;
-    for (const Quad& q : quads)
-      for (int e = 0; e < 4; ++e) {
-        const Index a = q[sz(e)], b = q[sz((e + 1) % 4)];
-        edges.insert({std::min(a, b), std::max(a, b)});
-      }
-    for (const auto& [a, b] : edges)
-      for (auto [u, v] : {std::pair{a, b}, std::pair{b, a}}) {
-        if (slot[sz(u)] < 0) continue;
-        trip.emplace_back(slot[sz(u)], slot[sz(u)], 1.0);
-        if (slot[sz(v)] >= 0)
-          trip.emplace_back(slot[sz(u)], slot[sz(v)], -1.0);
-        else
-          to_boundary[sz(slot[sz(u)])].push_back({v, 1.0});
-      }
-    Eigen::SparseMatrix<double> A(static_cast<Index>(inner.size()), static_cast<Index>(inner.size()));
-    A.setFromTriplets(trip.begin(), trip.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-    if (ldlt.info() != Eigen::Success)
-      throw NoValidResultError(
-          fmt::format("volume '{}': the layer blend's Laplace system is singular", c.name));
-    // Affine fit of the boundary offset over the flat source coordinates, by the 3 x 3 normal
-    // equations in fixed-size types. (A dynamic-size Eigen decomposition here would be the same
-    // template instance that libgmsh uses internally, and the dynamic linker lets Gmsh call ours:
-    // under AddressSanitizer that mixes two builds' allocators.)
-    Eigen::Matrix3d PtP = Eigen::Matrix3d::Zero();
-    for (Index k : boundary) {
-      const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
-      PtP += p * p.transpose();
-    }
-    const Eigen::LDLT<Eigen::Matrix3d> Pfit(PtP);
-    for (Index j = 1; j < L; ++j) {
-      const double t = static_cast<double>(j) / L;
-      std::vector<Eigen::RowVector3d> D(boundary.size());
-      Eigen::Matrix3d PtD = Eigen::Matrix3d::Zero();
-      for (std::size_t b = 0; b < boundary.size(); ++b) {
-        const Index k = boundary[b];
-        const Vec3 blend = (1.0 - t) * nodes_.x[sz(src.nodes[sz(k)])] + t * nodes_.x[sz(tgt.nodes[sz(k)])];
-        D[b] = (nodes_.x[sz(ring_node(k, j))] - blend).transpose();
-        const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
-        PtD += p * D[b];
-      }
-      const Eigen::Matrix3d C = Pfit.solve(PtD);  // offset ≈ [x y 1]·C
-      std::vector<double> resid_b(sz(nl) * 3, 0.0);
-      for (std::size_t b = 0; b < boundary.size(); ++b) {
-        const Index k = boundary[b];
-        const Eigen::RowVector3d r =
-            D[b] - Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
-        for (int d = 0; d < 3; ++d) resid_b[sz(k) * 3 + sz(d)] = r[d];
-      }
-      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Index>(inner.size()), 3);
-      for (std::size_t s = 0; s < inner.size(); ++s)
-        for (const auto& [v, wgt] : to_boundary[s])
-          for (int d = 0; d < 3; ++d) rhs(static_cast<Index>(s), d) += wgt * resid_b[sz(v) * 3 + sz(d)];
-      const Eigen::MatrixXd r = ldlt.solve(rhs);
-      for (std::size_t s = 0; s < inner.size(); ++s) {
-        const Index k = inner[s];
-        const Vec3 blend = (1.0 - t) * nodes_.x[sz(src.nodes[sz(k)])] + t * nodes_.x[sz(tgt.nodes[sz(k)])];
-        const Eigen::RowVector3d aff =
-            Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
-        layer_ids[sz(j)][sz(k)] =
-            nodes_.add(blend + aff.transpose() + r.row(static_cast<Index>(s)).transpose());
-      }
-    }
-  }
-  // A blend can fold where the rings turn or bend much between the ends: then each interior layer
-  // is a projection of its own, with its ring as the hard handles (in the ring's plane; the
-  // blend's height above that plane is kept).
-  if (L >= 2 && !inner.empty()) {
-    const auto inverted_in_volume = [&]() {
-      std::vector<Hex> hs;
-      for (Index j = 0; j < L; ++j)
-        for (const Quad& q : quads) {
-          Hex h;
-          for (int k = 0; k < 4; ++k) {
-            h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
-            h[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
-          }
-          hs.push_back(h);
-        }
-      Index n = 0;
-      for (double v : hex_scaled_jacobians(nodes_.x, hs))
-        if (!(v > 0.0)) ++n;
-      return n;
-    };
-    const bool always = spec_.layers_method == LayersMethod::deform;
-    if (const Index bad = always ? 0 : inverted_in_volume(); always || bad > 0) {
-      if (!always)
-        rep.notes.push_back(
-            fmt::format("the layer blend left {} inverted hexes: every interior layer was "
-                        "projected from its ring instead",
-                        bad));
-      for (Index j = 1; j < L; ++j) {
-        std::vector<Vec3> ring3;
-        Vec3 d = Vec3::Zero();
-        for (Index k : boundary) {
-          ring3.push_back(nodes_.x[sz(ring_node(k, j))]);
-          d += nodes_.x[sz(ring_node(k, j + 1))] - nodes_.x[sz(ring_node(k, j - 1))];
-        }
-        const Frame fj = plane_frame(ring3, d);
-        std::vector<Vec2> yj;
-        for (const Vec3& p : ring3) yj.push_back(fj.to2(p));
-        const Fit fj_fit = fit_rotation(flat_boundary, yj);
-        std::vector<Vec2> hj;
-        for (const Vec2& v : yj) hj.push_back(fj_fit.to_source(v));
-        ProjectionResult pj;
-        try {
-          pj = project_face(flat, boundary, hj, spec_.projection, spec_.deform, spec_.untangle, true);
-        } catch (const NoValidResultError& e) {
-          throw NoValidResultError(
-              fmt::format("volume '{}': interior layer {} of {}: {}", c.name, j, L, e.what()), e.element());
-        }
-        for (Index k : inner) {
-          Vec3& x = nodes_.x[sz(layer_ids[sz(j)][sz(k)])];
-          const double h = (x - fj.o).dot(fj.n);
-          x = fj.to3(fj_fit.to_target(pj.positions[sz(k)])) + h * fj.n;
-        }
-      }
-    }
-  }
-  res_.times.layers += w.seconds();
-  w.restart();
-
-  // ---- hexes and groups ----
-  HexMesh& mesh = res_.mesh;
-  const Index first_hex = mesh.n_hexes();
-  const Index block = static_cast<Index>(vi);
-  FaceGroup g_src{c.name + "_source", {}, {}, {}}, g_tgt{c.name + "_target", {}, {}, {}},
-      g_side{c.name + "_side", {}, {}, {}};
-  std::map<int, FaceGroup> by_face;
-  const auto add_quad = [&](FaceGroup& g, const Hex& h, Index hex, int lf) {
-    Quad q;
-    for (int k = 0; k < 4; ++k) q[sz(k)] = h[sz(hex_local_faces[sz(lf)][sz(k)])];
-    g.quads.push_back(q);
-    g.hex.push_back(hex);
-    g.local_face.push_back(lf);
-  };
-  // Boundary edges of the source quads, and per band the CAD face each one's side quads lie on
-  // (0: none), found once rather than per layer.
+  // What the volume stage reads, in a numbering of its own (ids in the group's mesh: run()).
+  const std::size_t nq = quads.size();
+  CadVolumeSurface v;
+  v.volume = vi;
+  v.layers = L;
+  v.band_start = band_start;
+  v.quads = quads;
+  v.boundary = boundary;
+  v.inner = inner;
+  v.flat = flat.points;
+  // Rim edges of the source quads, and per band the CAD face each one's side quads lie on, found
+  // once rather than per layer.
   std::map<std::pair<Index, Index>, int> edge_count;
   for (const Quad& q : quads)
     for (int e = 0; e < 4; ++e) {
       const Index a = src.nodes[sz(q[sz(e)])], b = src.nodes[sz(q[sz((e + 1) % 4)])];
       ++edge_count[{std::min(a, b), std::max(a, b)}];
     }
-  std::vector<std::array<bool, 4>> on_side(quads.size(), {false, false, false, false});
-  std::vector<std::vector<std::array<int, 4>>> side_face(
-      n_bands, std::vector<std::array<int, 4>>(quads.size(), {0, 0, 0, 0}));
-  for (std::size_t qi = 0; qi < quads.size(); ++qi) {
+  v.side_face.assign(n_bands * nq * 4, -1);
+  for (std::size_t qi = 0; qi < nq; ++qi) {
     const Quad& q = quads[qi];
     for (int e = 0; e < 4; ++e) {
       const Index ka = q[sz(e)], kb = q[sz((e + 1) % 4)];
       const Index a = src.nodes[sz(ka)], b = src.nodes[sz(kb)];
       if (edge_count[{std::min(a, b), std::max(a, b)}] != 1) continue;
-      on_side[qi][sz(e)] = true;
       for (std::size_t band = 0; band < n_bands; ++band) {
         const Index ra = ring_node(ka, band_start[band]), rb = ring_node(kb, band_start[band]);
         auto it = edge_face[band].find({std::min(ra, rb), std::max(ra, rb)});
-        if (it != edge_face[band].end()) side_face[band][qi][sz(e)] = it->second;
+        v.side_face[(band * nq + qi) * 4 + sz(e)] = it != edge_face[band].end() ? it->second : 0;
       }
     }
   }
-  reserve_more(mesh.hexes, quads.size() * sz(L));
-  std::size_t band = 0;
-  for (Index j = 0; j < L; ++j) {
-    while (band + 1 < n_bands && band_start[band + 1] <= j) ++band;
-    for (std::size_t qi = 0; qi < quads.size(); ++qi) {
-      const Quad& q = quads[qi];
-      Hex h;
-      for (int k = 0; k < 4; ++k) {
-        h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
-        h[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
-      }
-      const Index hex = mesh.n_hexes();
-      mesh.hexes.push_back(h);
-      mesh.layer.push_back(j);
-      mesh.block.push_back(block);
-      if (j == 0) {
-        add_quad(g_src, h, hex, 4);
-        add_quad(by_face[c.source], h, hex, 4);
-      }
-      if (j == L - 1) {
-        add_quad(g_tgt, h, hex, 5);
-        add_quad(by_face[c.target], h, hex, 5);
-      }
-      for (int e = 0; e < 4; ++e) {
-        if (!on_side[qi][sz(e)]) continue;
-        add_quad(g_side, h, hex, e);
-        if (const int f = side_face[band][qi][sz(e)]; f != 0) add_quad(by_face[f], h, hex, e);
-      }
-    }
-  }
-  for (auto& [f, g] : by_face) {
-    auto it = std::find(res_.surface_face.begin(), res_.surface_face.end(), f);
-    if (it != res_.surface_face.end()) continue;  // an interface, already grouped by its first volume
-    g.name = topo_.faces.at(f).name;
-    mesh.surfaces.push_back(std::move(g));
-    res_.surface_face.push_back(f);
-  }
-  for (FaceGroup* g : {&g_src, &g_tgt, &g_side}) {
-    mesh.surfaces.push_back(std::move(*g));
-    res_.surface_face.push_back(0);
-  }
-  rep.source_quads = static_cast<Index>(quads.size());
-  rep.hexes = mesh.n_hexes() - first_hex;
-  rep.worst_hex = first_hex;
+  std::vector<Index>& store = surface_ids_.emplace_back();  // local node -> surface store
+  std::unordered_map<Index, Index> local;
+  const auto loc = [&](Index s) {
+    auto [it, fresh] = local.try_emplace(s, static_cast<Index>(store.size()));
+    if (fresh) store.push_back(s);
+    return it->second;
+  };
+  for (Index k = 0; k < nl; ++k) v.source.push_back(loc(src.nodes[sz(k)]));
+  for (Index k = 0; k < nl; ++k) v.target.push_back(loc(tgt.nodes[sz(k)]));
+  for (Index k : boundary)
+    for (Index j = 0; j <= L; ++j) v.rings.push_back(loc(ring_node(k, j)));
+  rep.source_quads = static_cast<Index>(nq);
+  rep.hexes = static_cast<Index>(nq) * L;
+  v.report = std::move(rep);
   caps_[c.target] = std::move(tgt);
-  res_.volumes.push_back(std::move(rep));
-  res_.times.assembly += w.seconds();
+  out_.volumes.push_back(std::move(v));
+  ends_.push_back(nodes_.x.size());
 }
 
 void CadSweeper::run(const std::vector<std::size_t>& vols) {
@@ -1070,20 +899,378 @@ void CadSweeper::run(const std::vector<std::size_t>& vols) {
           topo_.file, cls_.volumes[i].name));
   util::Stopwatch w;
   mesh_sources(meshed, cls_.size);
-  res_.times.surface_meshing = w.seconds();
-  for (std::size_t i : order) sweep_volume(i);
-  // Reports in the classification's order.
-  std::sort(res_.volumes.begin(), res_.volumes.end(), [](const CadVolumeReport& a, const CadVolumeReport& b) {
+  out_.times.surface_meshing = w.seconds();
+  const std::size_t sources_end = nodes_.x.size();
+  for (std::size_t i : order) surface_volume(i);
+  // The group's numbering is the one the volumes swept one after the other make: the source
+  // faces' nodes, then per volume its surface nodes and then its interior nodes.
+  gid_.assign(nodes_.x.size(), 0);
+  for (std::size_t s = 0; s < sources_end; ++s) gid_[s] = static_cast<Index>(s);
+  Index shift = 0, hex_at = 0;
+  std::size_t start = sources_end;
+  for (std::size_t i = 0; i < out_.volumes.size(); ++i) {
+    CadVolumeSurface& v = out_.volumes[i];
+    for (std::size_t s = start; s < ends_[i]; ++s) gid_[s] = static_cast<Index>(s) + shift;
+    v.interior_first = static_cast<Index>(ends_[i]) + shift;
+    if (v.layers >= 2) shift += static_cast<Index>(v.inner.size()) * (v.layers - 1);
+    start = ends_[i];
+    v.hex_first = hex_at;
+    hex_at += static_cast<Index>(v.quads.size()) * v.layers;
+    for (Index s : surface_ids_[i]) {
+      v.x.push_back(nodes_.x[sz(s)]);
+      v.id.push_back(gid_[sz(s)]);
+    }
+  }
+  out_.n_nodes = static_cast<Index>(nodes_.x.size()) + shift;
+  out_.n_hexes = hex_at;
+  out_.x = std::move(nodes_.x);
+  out_.id = gid_;
+}
+
+}  // namespace
+
+CadVolumeInterior sweep_volume_interior(const CadSweepSpec& spec, const CadClassification& cls,
+                                        const CadVolumeSurface& s) {
+  if (s.volume >= cls.volumes.size() || s.layers < 1 || s.band_start.size() < 2 ||
+      s.source.size() != s.flat.size() || s.target.size() != s.flat.size() ||
+      s.rings.size() != s.boundary.size() * sz(s.layers + 1) || s.id.size() != s.x.size() ||
+      s.side_face.size() != (s.band_start.size() - 1) * s.quads.size() * 4)
+    throw Error(fmt::format("CAD sweep: the surface data of volume {} do not fit together", s.volume));
+  const CadVolumeClass& c = cls.volumes[s.volume];
+  const Index L = s.layers;
+  const Index nl = static_cast<Index>(s.source.size());
+  const std::size_t n_bands = s.band_start.size() - 1;
+  const std::vector<Index>& boundary = s.boundary;
+  const std::vector<Index>& inner = s.inner;
+  const std::vector<Quad>& quads = s.quads;
+  CadVolumeInterior out;
+  out.volume = s.volume;
+  out.interior_first = s.interior_first;
+  out.hex_first = s.hex_first;
+  CadVolumeReport rep = s.report;
+  rep.classification = c;
+  // Local nodes: the surface's, then the interior ones as they are made.
+  std::vector<Vec3> x = s.x;
+  const Index ns = static_cast<Index>(x.size());
+  const auto ring_at = [&](std::size_t b, Index j) { return s.rings[b * sz(L + 1) + sz(j)]; };
+  const auto gid = [&](Index local) {
+    return local < ns ? s.id[sz(local)] : s.interior_first + (local - ns);
+  };
+  PolyMesh2 flat;
+  flat.points = s.flat;
+  for (const Quad& q : quads) flat.faces.push_back(Face::quad(q[0], q[1], q[2], q[3]));
+  std::vector<Vec2> flat_boundary;
+  for (Index k : boundary) flat_boundary.push_back(flat.points[sz(k)]);
+  util::Stopwatch w;
+
+  // ---- interior layers: the linear blend, corrected by the rings' offset (affine part exact,
+  // the rest spread by a Laplace solve over the source mesh) ----
+  std::vector<std::vector<Index>> layer_ids(sz(L + 1), std::vector<Index>(sz(nl), -1));
+  if (L >= 2) x.reserve(x.size() + inner.size() * sz(L - 1));
+  for (Index k = 0; k < nl; ++k) {
+    layer_ids[0][sz(k)] = s.source[sz(k)];
+    layer_ids[sz(L)][sz(k)] = s.target[sz(k)];
+  }
+  for (Index j = 1; j < L; ++j)
+    for (std::size_t b = 0; b < boundary.size(); ++b) layer_ids[sz(j)][sz(boundary[b])] = ring_at(b, j);
+  const auto add = [&](const Vec3& p) {
+    x.push_back(p);
+    return static_cast<Index>(x.size() - 1);
+  };
+  const auto at_src = [&](Index k) -> Vec3 { return x[sz(s.source[sz(k)])]; };
+  const auto at_tgt = [&](Index k) -> Vec3 { return x[sz(s.target[sz(k)])]; };
+  if (L >= 2 && !inner.empty()) {
+    std::vector<Index> slot(sz(nl), -1);
+    for (std::size_t k = 0; k < inner.size(); ++k) slot[sz(inner[k])] = static_cast<Index>(k);
+    std::vector<Eigen::Triplet<double>> trip;
+    std::vector<std::vector<std::pair<Index, double>>> to_boundary(inner.size());
+    std::set<std::pair<Index, Index>> edges;
+    for (const Quad& q : quads)
+      for (int e = 0; e < 4; ++e) {
+        const Index a = q[sz(e)], b = q[sz((e + 1) % 4)];
+        edges.insert({std::min(a, b), std::max(a, b)});
+      }
+    for (const auto& [a, b] : edges)
+      for (auto [u, v] : {std::pair{a, b}, std::pair{b, a}}) {
+        if (slot[sz(u)] < 0) continue;
+        trip.emplace_back(slot[sz(u)], slot[sz(u)], 1.0);
+        if (slot[sz(v)] >= 0)
+          trip.emplace_back(slot[sz(u)], slot[sz(v)], -1.0);
+        else
+          to_boundary[sz(slot[sz(u)])].push_back({v, 1.0});
+      }
+    Eigen::SparseMatrix<double> A(static_cast<Index>(inner.size()), static_cast<Index>(inner.size()));
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success)
+      throw NoValidResultError(
+          fmt::format("volume '{}': the layer blend's Laplace system is singular", c.name));
+    // Affine fit of the boundary offset over the flat source coordinates, by the 3 x 3 normal
+    // equations in fixed-size types. (A dynamic-size Eigen decomposition here would be the same
+    // template instance that libgmsh uses internally, and the dynamic linker lets Gmsh call ours:
+    // under AddressSanitizer that mixes two builds' allocators.)
+    Eigen::Matrix3d PtP = Eigen::Matrix3d::Zero();
+    for (Index k : boundary) {
+      const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
+      PtP += p * p.transpose();
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> Pfit(PtP);
+    for (Index j = 1; j < L; ++j) {
+      const double t = static_cast<double>(j) / L;
+      std::vector<Eigen::RowVector3d> D(boundary.size());
+      Eigen::Matrix3d PtD = Eigen::Matrix3d::Zero();
+      for (std::size_t b = 0; b < boundary.size(); ++b) {
+        const Index k = boundary[b];
+        const Vec3 blend = (1.0 - t) * at_src(k) + t * at_tgt(k);
+        D[b] = (x[sz(ring_at(b, j))] - blend).transpose();
+        const Eigen::Vector3d p(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0);
+        PtD += p * D[b];
+      }
+      const Eigen::Matrix3d C = Pfit.solve(PtD);  // offset ≈ [x y 1]·C
+      std::vector<double> resid_b(sz(nl) * 3, 0.0);
+      for (std::size_t b = 0; b < boundary.size(); ++b) {
+        const Index k = boundary[b];
+        const Eigen::RowVector3d r =
+            D[b] - Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
+        for (int d = 0; d < 3; ++d) resid_b[sz(k) * 3 + sz(d)] = r[d];
+      }
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Index>(inner.size()), 3);
+      for (std::size_t si = 0; si < inner.size(); ++si)
+        for (const auto& [v, wgt] : to_boundary[si])
+          for (int d = 0; d < 3; ++d) rhs(static_cast<Index>(si), d) += wgt * resid_b[sz(v) * 3 + sz(d)];
+      const Eigen::MatrixXd r = ldlt.solve(rhs);
+      for (std::size_t si = 0; si < inner.size(); ++si) {
+        const Index k = inner[si];
+        const Vec3 blend = (1.0 - t) * at_src(k) + t * at_tgt(k);
+        const Eigen::RowVector3d aff =
+            Eigen::RowVector3d(flat.points[sz(k)].x(), flat.points[sz(k)].y(), 1.0) * C;
+        layer_ids[sz(j)][sz(k)] = add(blend + aff.transpose() + r.row(static_cast<Index>(si)).transpose());
+      }
+    }
+  }
+  // A blend can fold where the rings turn or bend much between the ends: then each interior layer
+  // is a projection of its own, with its ring as the hard handles (in the ring's plane; the
+  // blend's height above that plane is kept).
+  if (L >= 2 && !inner.empty()) {
+    const auto inverted_in_volume = [&]() {
+      std::vector<Hex> hs;
+      for (Index j = 0; j < L; ++j)
+        for (const Quad& q : quads) {
+          Hex h;
+          for (int k = 0; k < 4; ++k) {
+            h[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
+            h[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
+          }
+          hs.push_back(h);
+        }
+      Index n = 0;
+      for (double v : hex_scaled_jacobians(x, hs))
+        if (!(v > 0.0)) ++n;
+      return n;
+    };
+    const bool always = spec.layers_method == LayersMethod::deform;
+    if (const Index bad = always ? 0 : inverted_in_volume(); always || bad > 0) {
+      if (!always)
+        rep.notes.push_back(
+            fmt::format("the layer blend left {} inverted hexes: every interior layer was "
+                        "projected from its ring instead",
+                        bad));
+      for (Index j = 1; j < L; ++j) {
+        std::vector<Vec3> ring3;
+        Vec3 d = Vec3::Zero();
+        for (std::size_t b = 0; b < boundary.size(); ++b) {
+          ring3.push_back(x[sz(ring_at(b, j))]);
+          d += x[sz(ring_at(b, j + 1))] - x[sz(ring_at(b, j - 1))];
+        }
+        const Frame fj = plane_frame(ring3, d);
+        std::vector<Vec2> yj;
+        for (const Vec3& p : ring3) yj.push_back(fj.to2(p));
+        const Fit fj_fit = fit_rotation(flat_boundary, yj);
+        std::vector<Vec2> hj;
+        for (const Vec2& v : yj) hj.push_back(fj_fit.to_source(v));
+        ProjectionResult pj;
+        try {
+          pj = project_face(flat, boundary, hj, spec.projection, spec.deform, spec.untangle, true);
+        } catch (const NoValidResultError& e) {
+          throw NoValidResultError(
+              fmt::format("volume '{}': interior layer {} of {}: {}", c.name, j, L, e.what()), e.element());
+        }
+        for (Index k : inner) {
+          Vec3& p = x[sz(layer_ids[sz(j)][sz(k)])];
+          const double h = (p - fj.o).dot(fj.n);
+          p = fj.to3(fj_fit.to_target(pj.positions[sz(k)])) + h * fj.n;
+        }
+      }
+    }
+  }
+  out.times.layers = w.seconds();
+  w.restart();
+
+  // ---- hexes and groups, in the group's numbering ----
+  const std::size_t nq = quads.size();
+  const Index block = static_cast<Index>(s.volume);
+  FaceGroup g_src{c.name + "_source", {}, {}, {}}, g_tgt{c.name + "_target", {}, {}, {}},
+      g_side{c.name + "_side", {}, {}, {}};
+  std::map<int, FaceGroup> by_face;
+  const auto add_quad = [&](FaceGroup& g, const Hex& h, Index hex, int lf) {
+    Quad q;
+    for (int k = 0; k < 4; ++k) q[sz(k)] = h[sz(hex_local_faces[sz(lf)][sz(k)])];
+    g.quads.push_back(q);
+    g.hex.push_back(hex);
+    g.local_face.push_back(lf);
+  };
+  std::vector<Hex> local_hexes;  // for the check, over x
+  local_hexes.reserve(nq * sz(L));
+  out.hexes.reserve(nq * sz(L));
+  out.layer.reserve(nq * sz(L));
+  std::size_t band = 0;
+  for (Index j = 0; j < L; ++j) {
+    while (band + 1 < n_bands && s.band_start[band + 1] <= j) ++band;
+    for (std::size_t qi = 0; qi < nq; ++qi) {
+      const Quad& q = quads[qi];
+      Hex hl, h;
+      for (int k = 0; k < 4; ++k) {
+        hl[sz(k)] = layer_ids[sz(j)][sz(q[sz(k)])];
+        hl[sz(k + 4)] = layer_ids[sz(j + 1)][sz(q[sz(k)])];
+      }
+      for (int k = 0; k < 8; ++k) h[sz(k)] = gid(hl[sz(k)]);
+      const Index hex = s.hex_first + static_cast<Index>(out.hexes.size());
+      local_hexes.push_back(hl);
+      out.hexes.push_back(h);
+      out.layer.push_back(j);
+      if (j == 0) {
+        add_quad(g_src, h, hex, 4);
+        add_quad(by_face[c.source], h, hex, 4);
+      }
+      if (j == L - 1) {
+        add_quad(g_tgt, h, hex, 5);
+        add_quad(by_face[c.target], h, hex, 5);
+      }
+      for (int e = 0; e < 4; ++e) {
+        const int f = s.side_face[(band * nq + qi) * 4 + sz(e)];
+        if (f < 0) continue;
+        add_quad(g_side, h, hex, e);
+        if (f != 0) add_quad(by_face[f], h, hex, e);
+      }
+    }
+  }
+  for (auto& [f, g] : by_face) {
+    out.face_tags.push_back(f);
+    out.faces.push_back(std::move(g));
+  }
+  for (FaceGroup* g : {&g_src, &g_tgt, &g_side}) out.faces.push_back(std::move(*g));
+  out.x.assign(x.begin() + ns, x.end());
+  out.times.assembly = w.seconds();
+  w.restart();
+
+  // ---- the check: every hex's scaled Jacobian, the volume's worst and its layers ----
+  out.scaled_jacobian = hex_scaled_jacobians(x, local_hexes);
+  const std::vector<double>& sj = out.scaled_jacobian;
+  Index inverted = 0, worst = -1;
+  for (std::size_t k = 0; k < sj.size(); ++k) {
+    if (!(sj[k] > 0.0)) ++inverted;
+    if (worst < 0 || sj[k] < sj[sz(worst)]) worst = static_cast<Index>(k);
+  }
+  rep.min_scaled_jacobian = 2.0;
+  rep.worst_hex = -1;
+  for (std::size_t k = 0; k < sj.size(); ++k)
+    if (sj[k] < rep.min_scaled_jacobian) {
+      rep.min_scaled_jacobian = sj[k];
+      rep.worst_hex = s.hex_first + static_cast<Index>(k);
+    }
+  const std::vector<Index> blocks(sj.size(), block);
+  const LayerHexQuality lq = layer_hex_quality(sj, out.layer, blocks, block);
+  rep.per_layer_min_sj = lq.min_sj;
+  rep.per_layer_mean_sj = lq.mean_sj;
+  rep.interior_layers_ok = lq.interior_ok;
+  rep.worst_interior_layer = lq.worst_interior_layer;
+  if (!lq.interior_ok) rep.notes.push_back(layer_quality_note(lq));
+  out.times.check = w.seconds();
+  if (inverted > 0)
+    // Named within its volume: the same in a serial run and on any rank (docs/MPI.md).
+    throw NoValidResultError(
+        fmt::format(
+            "{}: {} of {} hexes of volume '{}' are inverted (worst: its hex {}, layer {}, scaled Jacobian "
+            "{:.3g}); try more layers or a smaller size",
+            spec.file, inverted, sj.size(), c.name, worst, out.layer[sz(worst)], sj[sz(worst)]),
+        worst);
+  out.report = std::move(rep);
+  return out;
+}
+
+CadSweepResult assemble_cad_group(CadGroupSurface&& s, std::vector<CadVolumeInterior>&& vols,
+                                  const CadClassification& cls) {
+  const auto broken = [](const std::string& what) {
+    return Error(fmt::format("CAD sweep: a group's parts do not fit together: {}", what));
+  };
+  if (vols.size() != s.volumes.size())
+    throw broken(fmt::format("{} volume interiors for {} volumes", vols.size(), s.volumes.size()));
+  if (s.id.size() != s.x.size()) throw broken("surface nodes without ids");
+  std::sort(vols.begin(), vols.end(),
+            [](const CadVolumeInterior& a, const CadVolumeInterior& b) { return a.hex_first < b.hex_first; });
+  CadSweepResult res;
+  HexMesh& mesh = res.mesh;
+  mesh.nodes.assign(sz(s.n_nodes), Vec3::Zero());
+  for (std::size_t k = 0; k < s.x.size(); ++k) {
+    if (s.id[k] < 0 || s.id[k] >= s.n_nodes) throw broken(fmt::format("surface node id {}", s.id[k]));
+    mesh.nodes[sz(s.id[k])] = s.x[k];
+  }
+  std::vector<double> sj;
+  sj.reserve(sz(s.n_hexes));
+  for (std::size_t i = 0; i < vols.size(); ++i) {
+    CadVolumeInterior& v = vols[i];
+    if (v.volume != s.volumes[i].volume || v.hex_first != mesh.n_hexes() ||
+        v.interior_first != s.volumes[i].interior_first || v.interior_first < 0 ||
+        v.interior_first + static_cast<Index>(v.x.size()) > s.n_nodes ||
+        v.scaled_jacobian.size() != v.hexes.size() || v.layer.size() != v.hexes.size() ||
+        v.faces.size() != v.face_tags.size() + 3)
+      throw broken(fmt::format("volume {}", v.volume));
+    std::copy(v.x.begin(), v.x.end(), mesh.nodes.begin() + v.interior_first);
+    for (const Hex& h : v.hexes)
+      for (Index n : h)
+        if (n < 0 || n >= s.n_nodes) throw broken(fmt::format("volume {}: node {}", v.volume, n));
+    mesh.hexes.insert(mesh.hexes.end(), v.hexes.begin(), v.hexes.end());
+    mesh.layer.insert(mesh.layer.end(), v.layer.begin(), v.layer.end());
+    mesh.block.insert(mesh.block.end(), v.hexes.size(), static_cast<Index>(v.volume));
+    for (std::size_t k = 0; k < v.face_tags.size(); ++k) {
+      const int f = v.face_tags[k];
+      // An interface is grouped by its first volume.
+      if (std::find(res.surface_face.begin(), res.surface_face.end(), f) != res.surface_face.end()) continue;
+      FaceGroup& g = v.faces[k];
+      g.name = cls.topology.faces.at(f).name;
+      mesh.surfaces.push_back(std::move(g));
+      res.surface_face.push_back(f);
+    }
+    for (std::size_t k = v.face_tags.size(); k < v.faces.size(); ++k) {
+      mesh.surfaces.push_back(std::move(v.faces[k]));
+      res.surface_face.push_back(0);
+    }
+    sj.insert(sj.end(), v.scaled_jacobian.begin(), v.scaled_jacobian.end());
+    res.volumes.push_back(std::move(v.report));
+    res.times.layers += v.times.layers;
+    res.times.assembly += v.times.assembly;
+    res.times.check += v.times.check;
+    v = CadVolumeInterior();  // freed as it is copied
+  }
+  if (mesh.n_hexes() != s.n_hexes) throw broken(fmt::format("{} hexes, not {}", mesh.n_hexes(), s.n_hexes));
+  std::sort(res.volumes.begin(), res.volumes.end(), [](const CadVolumeReport& a, const CadVolumeReport& b) {
     return a.classification.volume < b.classification.volume;
   });
-  res_.mesh.nodes = std::move(nodes_.x);
   // Nodes no hex uses would be dropped by nothing else: fail loudly (a bug, not a user error).
-  std::vector<char> used(res_.mesh.nodes.size(), 0);
-  for (const Hex& h : res_.mesh.hexes)
+  std::vector<char> used(mesh.nodes.size(), 0);
+  for (const Hex& h : mesh.hexes)
     for (Index v : h) used[sz(v)] = 1;
   for (std::size_t k = 0; k < used.size(); ++k)
     if (!used[k]) throw Error(fmt::format("CAD sweep: node {} is used by no hex", k));
+  mesh.cell_fields.push_back(CellField{"scaled_jacobian", std::move(sj)});
+  res.notes = std::move(s.notes);
+  res.times.surface_meshing = s.times.surface_meshing;
+  res.times.linking = s.times.linking;
+  res.times.projection = s.times.projection;
+  return res;
 }
+
+namespace {
 
 /// Blocks are the classification's volumes, named; one volume is one unnamed block.
 void name_blocks(HexMesh& mesh, const CadClassification& cls) {
@@ -1233,7 +1420,7 @@ CadClassification classify_cad(const CadSweepSpec& spec) {
   });
 }
 
-HighOrderReport CadSweeper::second_order(HexElement element) {
+HighOrderReport CadSweeper::second_order(HexMesh& mesh, HexElement element) {
   auto key = [](Index a, Index b) {
     if (a > b) std::swap(a, b);
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
@@ -1246,16 +1433,18 @@ HighOrderReport CadSweeper::second_order(HexElement element) {
     std::sort(s.begin(), s.end());
     face_on.emplace(s, tag);
   };
+  const auto g = [&](Index s) { return gid_[sz(s)]; };  // the store's ids in the group's mesh
   for (const auto& [curve, ids] : curve_nodes_)
-    for (std::size_t k = 1; k < ids.size(); ++k) on[key(ids[k - 1], ids[k])] = {1, curve};
+    for (std::size_t k = 1; k < ids.size(); ++k) on[key(g(ids[k - 1]), g(ids[k]))] = {1, curve};
   for (const auto& [face, cap] : caps_)
     for (const Quad& q : cap.quads)
-      surface_quad({cap.nodes[sz(q[0])], cap.nodes[sz(q[1])], cap.nodes[sz(q[2])], cap.nodes[sz(q[3])]},
-                   face);
-  for (const auto& [face, g] : grids_)
-    for (Index j = 0; j < g.L; ++j)
-      for (Index i = 0; i < g.m; ++i) {
-        auto at = [&](Index ii, Index jj) { return g.ids[sz(jj * (g.m + 1) + ii)]; };
+      surface_quad(
+          {g(cap.nodes[sz(q[0])]), g(cap.nodes[sz(q[1])]), g(cap.nodes[sz(q[2])]), g(cap.nodes[sz(q[3])])},
+          face);
+  for (const auto& [face, grid] : grids_)
+    for (Index j = 0; j < grid.L; ++j)
+      for (Index i = 0; i < grid.m; ++i) {
+        auto at = [&](Index ii, Index jj) { return g(grid.ids[sz(jj * (grid.m + 1) + ii)]); };
         surface_quad({at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)}, face);
       }
   auto project = [&](int dim, int tag, const Vec3& p) {
@@ -1264,7 +1453,7 @@ HighOrderReport CadSweeper::second_order(HexElement element) {
     return out.size() == 3 ? Vec3(out[0], out[1], out[2]) : p;
   };
   HighOrderPlacement place;
-  const std::vector<Vec3>& x = res_.mesh.nodes;
+  const std::vector<Vec3>& x = mesh.nodes;
   place.edge = [&](Index a, Index b) -> std::optional<Vec3> {
     const auto it = on.find(key(a, b));
     if (it == on.end()) return std::nullopt;
@@ -1277,7 +1466,7 @@ HighOrderReport CadSweeper::second_order(HexElement element) {
     if (it == face_on.end()) return std::nullopt;
     return project(2, it->second, coons);
   };
-  return elevate_hex_order(res_.mesh, element, place);
+  return elevate_hex_order(mesh, element, place);
 }
 
 namespace {
@@ -1290,61 +1479,33 @@ CadSweepResult sweep_one_group(const CadSweepSpec& spec, CadClassification& cls,
   util::Stopwatch total;
   const double in_gmsh_before = clock.seconds;
   gmsh::model::mesh::clear();
-  CadSweepResult res;
-  CadSweeper sweeper(spec, cls, res, clock);
+  CadGroupSurface surface;
+  CadSweeper sweeper(spec, cls, surface, clock);
   sweeper.run(vols);
-  util::Stopwatch w;
-  const std::vector<double> sj = hex_scaled_jacobians(res.mesh);
-  res.times.check = w.seconds();
-  Index inverted = 0, worst = -1;
-  for (std::size_t k = 0; k < sj.size(); ++k) {
-    if (!(sj[k] > 0.0)) ++inverted;
-    if (worst < 0 || sj[k] < sj[sz(worst)]) worst = static_cast<Index>(k);
-  }
-  std::map<Index, CadVolumeReport*> report_of;  // block (volume index) -> its report
-  for (CadVolumeReport& v : res.volumes) {
-    v.min_scaled_jacobian = 2.0;
-    v.worst_hex = -1;
-    for (std::size_t b = 0; b < cls.volumes.size(); ++b)
-      if (cls.volumes[b].volume == v.classification.volume) report_of[static_cast<Index>(b)] = &v;
-  }
-  for (std::size_t k = 0; k < sj.size(); ++k) {
-    CadVolumeReport& v = *report_of.at(res.mesh.block[k]);
-    if (sj[k] < v.min_scaled_jacobian) {
-      v.min_scaled_jacobian = sj[k];
-      v.worst_hex = static_cast<Index>(k);
-    }
-  }
-  for (const auto& [b, v] : report_of) {
-    const LayerHexQuality lq = layer_hex_quality(sj, res.mesh.layer, res.mesh.block, b);
-    v->per_layer_min_sj = lq.min_sj;
-    v->per_layer_mean_sj = lq.mean_sj;
-    v->interior_layers_ok = lq.interior_ok;
-    v->worst_interior_layer = lq.worst_interior_layer;
-    if (!lq.interior_ok) v->notes.push_back(layer_quality_note(lq));
-  }
-  res.mesh.cell_fields.push_back(CellField{"scaled_jacobian", sj});
-  if (inverted > 0) {
-    // Named within its volume: the same in a serial run and on any rank (docs/MPI.md).
-    const Index b = res.mesh.block[sz(worst)];
-    Index first = worst;
-    while (first > 0 && res.mesh.block[sz(first - 1)] == b) --first;
-    throw NoValidResultError(
-        fmt::format(
-            "{}: {} of {} hexes of volume '{}' are inverted (worst: its hex {}, layer {}, scaled Jacobian "
-            "{:.3g}); try more layers or a smaller size",
-            spec.file, inverted, report_of.at(b)->hexes, cls.volumes[sz(b)].name, worst - first,
-            res.mesh.layer[sz(worst)], sj[sz(worst)]),
-        worst - first);
-  }
+  // The volume stages, in stack order (the first failing volume is the one reported).
+  std::vector<CadVolumeInterior> interiors;
+  for (const CadVolumeSurface& v : surface.volumes) interiors.push_back(sweep_volume_interior(spec, cls, v));
+  CadSweepResult res = assemble_cad_group(std::move(surface), std::move(interiors), cls);
   if (spec.element != HexElement::hex8) {
     util::Stopwatch h;
-    res.high_order = sweeper.second_order(spec.element);
+    res.high_order = sweeper.second_order(res.mesh, spec.element);
     res.times.assembly += h.seconds();
   }
   res.times.in_gmsh = clock.seconds - in_gmsh_before;
   res.times.total = total.seconds();
   return res;
+}
+
+/// The surface stage alone (CadSweepSession::sweep_group_surfaces).
+CadGroupSurface group_surfaces(const CadSweepSpec& spec, CadClassification& cls,
+                               const std::vector<std::size_t>& vols, GmshClock& clock) {
+  const double in_gmsh_before = clock.seconds;
+  gmsh::model::mesh::clear();
+  CadGroupSurface surface;
+  CadSweeper sweeper(spec, cls, surface, clock);
+  sweeper.run(vols);
+  surface.times.in_gmsh = clock.seconds - in_gmsh_before;
+  return surface;
 }
 
 /// Adds the figures of one group's pass to the whole run's.
@@ -1513,6 +1674,18 @@ CadSweepResult CadSweepSession::sweep_group(std::size_t group) {
         fmt::format("{}: no group {} (the model has {})", impl_->spec.file, group, impl_->groups.size()));
   return guarded(
       [&] { return sweep_one_group(impl_->spec, impl_->cls, impl_->groups[group].volumes, impl_->clock); });
+}
+
+CadGroupSurface CadSweepSession::sweep_group_surfaces(std::size_t group) {
+  if (group >= impl_->groups.size())
+    throw InvalidInputError(
+        fmt::format("{}: no group {} (the model has {})", impl_->spec.file, group, impl_->groups.size()));
+  return guarded(
+      [&] { return group_surfaces(impl_->spec, impl_->cls, impl_->groups[group].volumes, impl_->clock); });
+}
+
+const CadSweepSpec& CadSweepSession::spec() const {
+  return impl_->spec;
 }
 
 CadSweepResult CadSweepSession::sweep_groups(std::span<const std::size_t> groups) {

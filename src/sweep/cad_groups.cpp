@@ -61,9 +61,14 @@ std::vector<CadSweepGroup> cad_sweep_groups(const CadClassification& cls, double
     auto [it, fresh] = group_of_root.try_emplace(sets.find(v), groups.size());
     if (fresh) groups.emplace_back();
     groups[it->second].volumes.push_back(v);
-    groups[it->second].cost += cost_of(v);
   }
-  for (CadSweepGroup& g : groups) std::sort(g.volumes.begin(), g.volumes.end());
+  for (CadSweepGroup& g : groups) {
+    std::sort(g.volumes.begin(), g.volumes.end());
+    for (std::size_t v : g.volumes) {
+      g.volume_costs.push_back(cost_of(v));
+      g.cost += g.volume_costs.back();
+    }
+  }
   return groups;
 }
 
@@ -81,6 +86,53 @@ std::vector<int> assign_groups_to_ranks(std::span<const CadSweepGroup> groups, i
     *least += groups[g].cost;
   }
   return rank;
+}
+
+CadRankPlan plan_cad_ranks(std::span<const CadSweepGroup> groups, std::size_t n_volumes, int n_ranks,
+                           const CadSplitOptions& options) {
+  if (n_ranks < 1) throw InvalidInputError(fmt::format("cannot share groups over {} ranks", n_ranks));
+  CadRankPlan plan;
+  plan.group_rank.assign(groups.size(), 0);
+  plan.split.assign(groups.size(), 0);
+  plan.volume_rank.assign(n_volumes, 0);
+  double total = 0.0;
+  for (const CadSweepGroup& g : groups) total += g.cost;
+  const double fair = total / n_ranks;
+  struct Item {
+    double cost;
+    std::size_t group;
+    std::ptrdiff_t volume;  // -1: the whole group, or a split group's surface stage
+  };
+  std::vector<Item> items;
+  const double share = std::clamp(options.surface_share, 0.0, 1.0);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const CadSweepGroup& grp = groups[g];
+    const bool split = options.enabled && n_ranks > 1 && grp.volumes.size() > 1 &&
+                       grp.volume_costs.size() == grp.volumes.size() && grp.cost > options.above_share * fair;
+    plan.split[g] = split ? 1 : 0;
+    items.push_back({split ? share * grp.cost : grp.cost, g, -1});
+    if (split)
+      for (std::size_t k = 0; k < grp.volumes.size(); ++k)
+        items.push_back({(1.0 - share) * grp.volume_costs[k], g, static_cast<std::ptrdiff_t>(k)});
+  }
+  // Stable: equal costs keep the order above (group, surface first, volume order).
+  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.cost > b.cost; });
+  std::vector<double> load(util::sz(n_ranks), 0.0);
+  for (const Item& it : items) {
+    const auto least = std::min_element(load.begin(), load.end());
+    const int r = static_cast<int>(least - load.begin());
+    *least += it.cost;
+    if (it.volume < 0)
+      plan.group_rank[it.group] = r;
+    else if (const std::size_t v = groups[it.group].volumes[static_cast<std::size_t>(it.volume)];
+             v < n_volumes)
+      plan.volume_rank[v] = r;
+  }
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    if (!plan.split[g])
+      for (std::size_t v : groups[g].volumes)
+        if (v < n_volumes) plan.volume_rank[v] = plan.group_rank[g];
+  return plan;
 }
 
 }  // namespace rigidsweep
