@@ -227,6 +227,8 @@ struct Args {
   std::string report;
   bool gather = false;
   bool quiet = false;
+  bool no_split = false;
+  CadSplitOptions split;  // --split-above
   cli::CadFlags cad;
   MeshWriteOptions write;  // --msh-version, --binary, --vtu-encoding, --compress
 };
@@ -648,9 +650,9 @@ int run_sweep(const Comm& comm, const CLI::App& sub, const Args& a) {
   // ---- the plan: whole groups, and for a group too large for one rank's share its surface
   // stage on one rank (its owner) and its volumes' interiors over the ranks (docs/MPI.md) ----
   const std::vector<CadSweepGroup>& groups = session->groups();
-  CadSplitOptions split_options;
+  CadSplitOptions split_options = a.split;
   // Second-order nodes need the surface meshes and the whole group's mesh together: such groups stay whole.
-  split_options.enabled = spec.element == HexElement::hex8;
+  split_options.enabled = !a.no_split && spec.element == HexElement::hex8;
   const CadRankPlan plan =
       plan_cad_ranks(groups, session->classification().volumes.size(), comm.size(), split_options);
   // Failure keys in serial order: group by group; within a split group its surface stage (0), its
@@ -893,6 +895,15 @@ int run(int argc, char** argv) {
   sub->add_option("--report", a.report, "JSON report: the sweep's, with every rank's figures under \"mpi\"")
       ->type_name("FILE");
   sub->add_flag("-q,--quiet", a.quiet, "Print only errors");
+  sub->add_flag(
+      "--no-split", a.no_split,
+      "Sweep every group whole on one rank (default: a group whose cost exceeds --split-above x its "
+      "share has its surfaces meshed on one rank and its volumes' interiors filled across the ranks; "
+      "hex8 only)");
+  sub->add_option("--split-above", a.split.above_share,
+                  "Split a group of two or more volumes when its cost exceeds this x (total cost / ranks)")
+      ->default_str("1")
+      ->check(CLI::PositiveNumber);
   const std::string out_group = "Output";
   sub->add_option("--msh-version", a.write.msh_version, "MSH version of .msh output: 41 or 22 (--gather)")
       ->default_str("41")

@@ -936,6 +936,19 @@ CadVolumeInterior sweep_volume_interior(const CadSweepSpec& spec, const CadClass
       s.rings.size() != s.boundary.size() * sz(s.layers + 1) || s.id.size() != s.x.size() ||
       s.side_face.size() != (s.band_start.size() - 1) * s.quads.size() * 4)
     throw Error(fmt::format("CAD sweep: the surface data of volume {} do not fit together", s.volume));
+  {
+    // Every index in range (the data may come from another process).
+    const Index ns0 = static_cast<Index>(s.x.size()), nl0 = static_cast<Index>(s.source.size());
+    const auto in = [](const std::vector<Index>& v, Index n) {
+      return std::all_of(v.begin(), v.end(), [n](Index i) { return i >= 0 && i < n; });
+    };
+    bool ok = in(s.source, ns0) && in(s.target, ns0) && in(s.rings, ns0) && in(s.boundary, nl0) &&
+              in(s.inner, nl0) && s.boundary.size() + s.inner.size() == s.source.size();
+    for (const Quad& q : s.quads)
+      for (Index i : q) ok = ok && i >= 0 && i < nl0;
+    if (!ok)
+      throw Error(fmt::format("CAD sweep: the surface data of volume {} index out of range", s.volume));
+  }
   const CadVolumeClass& c = cls.volumes[s.volume];
   const Index L = s.layers;
   const Index nl = static_cast<Index>(s.source.size());

@@ -6,6 +6,7 @@
 #ifdef RIGIDSWEEP_HAVE_GMSH
 #include <algorithm>
 #include <filesystem>
+#include <rigidsweep/error.hpp>
 #include <rigidsweep/sweep/cad_session.hpp>
 #include <string>
 #include <vector>
@@ -101,6 +102,61 @@ TEST(CadSession, SecondOrderPartsKeepEveryCornerNodeBeforeTheMidNodes) {
   for (std::size_t k = 0; k < 20; ++k)
     EXPECT_EQ(j.mesh.nodes[static_cast<std::size_t>(j.mesh.hexes2.back()[k])],
               r.mesh.nodes[static_cast<std::size_t>(r.mesh.hexes2.back()[k])]);
+}
+
+TEST(CadSession, AGroupsSurfaceStageThenItsVolumesInAnyOrderIsTheGroupsSweep) {
+  // stacked: three volumes in one group, each one's target the next one's source.
+  CadSweepSpec spec;
+  spec.file = example("stacked");
+  CadSweepSession session(spec);
+  ASSERT_EQ(session.groups().size(), 1u);
+  const CadSweepResult whole = session.sweep_group(0);
+  CadGroupSurface surface = session.sweep_group_surfaces(0);
+  ASSERT_EQ(surface.volumes.size(), 3u);
+  EXPECT_EQ(surface.n_nodes, whole.mesh.n_nodes());
+  EXPECT_EQ(surface.n_hexes, whole.mesh.n_hexes());
+  // A volume's surface data stand alone: its nodes are the whole mesh's at their ids.
+  for (const CadVolumeSurface& v : surface.volumes) {
+    ASSERT_EQ(v.x.size(), v.id.size());
+    for (std::size_t k = 0; k < v.x.size(); ++k)
+      ASSERT_EQ(v.x[k], whole.mesh.nodes[static_cast<std::size_t>(v.id[k])]) << "volume " << v.volume;
+    EXPECT_EQ(v.rings.size(), v.boundary.size() * static_cast<std::size_t>(v.layers + 1));
+  }
+  const CadSweepSpec& s = session.spec();
+  const CadClassification& cls = session.classification();
+  // The interiors filled backwards (as other ranks would, in any order).
+  std::vector<CadVolumeInterior> interiors;
+  for (std::size_t k = surface.volumes.size(); k-- > 0;)
+    interiors.push_back(sweep_volume_interior(s, cls, surface.volumes[k]));
+  {
+    CadGroupSurface short_one = surface;
+    std::vector<CadVolumeInterior> two(interiors.begin(), interiors.begin() + 2);
+    EXPECT_THROW(assemble_cad_group(std::move(short_one), std::move(two), cls), Error) << "a volume missing";
+  }
+  const CadSweepResult joined = assemble_cad_group(std::move(surface), std::move(interiors), cls);
+  EXPECT_EQ(joined.mesh.nodes, whole.mesh.nodes);
+  EXPECT_EQ(joined.mesh.hexes, whole.mesh.hexes);
+  EXPECT_EQ(joined.mesh.layer, whole.mesh.layer);
+  EXPECT_EQ(joined.mesh.block, whole.mesh.block);
+  EXPECT_EQ(joined.surface_face, whole.surface_face);
+  ASSERT_EQ(joined.mesh.surfaces.size(), whole.mesh.surfaces.size());
+  for (std::size_t k = 0; k < joined.mesh.surfaces.size(); ++k) {
+    EXPECT_EQ(joined.mesh.surfaces[k].name, whole.mesh.surfaces[k].name);
+    EXPECT_EQ(joined.mesh.surfaces[k].quads, whole.mesh.surfaces[k].quads);
+    EXPECT_EQ(joined.mesh.surfaces[k].hex, whole.mesh.surfaces[k].hex);
+  }
+  ASSERT_EQ(joined.mesh.cell_fields.size(), 1u);
+  EXPECT_EQ(joined.mesh.cell_fields[0].values, whole.mesh.cell_fields[0].values);
+  ASSERT_EQ(joined.volumes.size(), whole.volumes.size());
+  for (std::size_t v = 0; v < joined.volumes.size(); ++v) {
+    EXPECT_EQ(joined.volumes[v].worst_hex, whole.volumes[v].worst_hex) << v;
+    EXPECT_EQ(joined.volumes[v].min_scaled_jacobian, whole.volumes[v].min_scaled_jacobian) << v;
+    EXPECT_EQ(joined.volumes[v].notes, whole.volumes[v].notes) << v;
+  }
+  // A volume's data that do not fit together are refused, not read out of range.
+  CadVolumeSurface broken = session.sweep_group_surfaces(0).volumes[1];
+  broken.rings.pop_back();
+  EXPECT_THROW(sweep_volume_interior(s, cls, broken), Error);
 }
 
 #endif

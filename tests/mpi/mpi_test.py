@@ -483,28 +483,122 @@ def not_sweepable(ctx):
     return os.path.join(ctx.examples, "cad", "pin_array_bad.step")
 
 
-def target_of_both(ctx):
-    """column_1's two volumes both swept towards their shared face: refused when that group is
-    swept (on rank 1 of 2, rank 3 of 4: the report of a good run says where it goes)."""
-    step = os.path.join(ctx.tmp, "pin_array.step")
-    shutil.copy(os.path.join(ctx.examples, "cad", "pin_array.step"), step)
-    d = subprocess.run([ctx.cli, "sweep", step, "--dry-run", "--report", os.path.join(ctx.tmp, "c.json")],
-                       capture_output=True, text=True, timeout=120)
-    check(d.returncode == 0, d.stderr)
-    vols = {v["name"]: v for v in json.load(open(os.path.join(ctx.tmp, "c.json")))["volumes"]}
-    lo, up = vols["column_1_lower"], vols["column_1_upper"]
-    shared = ({lo["source"], lo["target"]} & {up["source"], up["target"]}).pop()
-    other = lambda v: v["target"] if v["source"] == shared else v["source"]
-    spec = {"geometry": {"file": "pin_array.step"},
-            "volumes": {"column_1_lower": {"source": other(lo), "target": shared},
-                        "column_1_upper": {"source": other(up), "target": shared}}}
-    path = os.path.join(ctx.tmp, "both.json")
-    json.dump(spec, open(path, "w"))
-    return path
+def both_towards_shared(example, lower, upper):
+    """Volumes `lower` and `upper` of examples/cad/<example>.step both swept towards their shared
+    face: refused when their group is swept (a spec over a copy of the file)."""
+    def make(ctx):
+        step = os.path.join(ctx.tmp, example + ".step")
+        shutil.copy(os.path.join(ctx.examples, "cad", example + ".step"), step)
+        d = subprocess.run([ctx.cli, "sweep", step, "--dry-run", "--report", os.path.join(ctx.tmp, "c.json")],
+                           capture_output=True, text=True, timeout=120)
+        check(d.returncode == 0, d.stderr)
+        vols = {v["name"]: v for v in json.load(open(os.path.join(ctx.tmp, "c.json")))["volumes"]}
+        lo, up = vols[lower], vols[upper]
+        shared = ({lo["source"], lo["target"]} & {up["source"], up["target"]}).pop()
+        other = lambda v: v["target"] if v["source"] == shared else v["source"]
+        spec = {"geometry": {"file": example + ".step"},
+                "volumes": {lower: {"source": other(lo), "target": shared},
+                            upper: {"source": other(up), "target": shared}}}
+        path = os.path.join(ctx.tmp, "both.json")
+        json.dump(spec, open(path, "w"))
+        return path
+    return make
+
+
+# column_1's group is swept on rank 1 of 2, rank 3 of 4 (the report of a good run says where it goes).
+target_of_both = both_towards_shared("pin_array", "column_1_lower", "column_1_upper")
+
+
+def pins_block(ctx, n):
+    """A block with n pins through it (make_cad_examples.py's pins_block): one group of n + 1 volumes."""
+    d = os.path.join(ctx.tmp, "pins")
+    os.makedirs(d, exist_ok=True)
+    code = (f"import sys; sys.path.insert(0, {os.path.join(ctx.examples, 'cad')!r})\n"
+            "import gmsh, make_cad_examples as m\n"
+            "gmsh.initialize(); gmsh.option.setNumber('General.Terminal', 0)\n"
+            f"m.build({d!r}, 'pins_block_{n}', m.pins_block, {n}); gmsh.finalize()\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    check(p.returncode == 0, f"making pins_block_{n}: {p.stderr[-500:]}")
+    return os.path.join(d, f"pins_block_{n}.step")
+
+
+def split_report(j, np_, what, want_split=True):
+    """The report says which volumes of which group went to which rank: a split group's
+    volume_ranks are its volumes' ranks, all in range, and its work is on more than one rank."""
+    split = [g for g in j["groups"] if g["split"]]
+    check(bool(split) == want_split, f"{what}: {len(split)} groups split")
+    rank_of = {v["name"]: v["rank"] for v in j["volumes"]}
+    for g in split:
+        check(len(g["volume_ranks"]) == len(g["volumes"]), f"{what}: group {g['group']}: a volume without a rank")
+        check(all(rank_of[n] == r for n, r in zip(g["volumes"], g["volume_ranks"])),
+              f"{what}: group {g['group']}: volume_ranks are not the volumes' ranks")
+        check(all(0 <= r < np_ for r in g["volume_ranks"] + [g["rank"]]), f"{what}: a rank out of range")
+        check(len(set(g["volume_ranks"]) | {g["rank"]}) > 1, f"{what}: group {g['group']} is split onto one rank")
+    for g in j["groups"]:
+        if not g["split"]:
+            check(all(rank_of[n] == g["rank"] for n in g["volumes"]), f"{what}: a whole group's volume elsewhere")
+    check(sum(r["hexes"] for r in j["per_rank"]) == sum(v["hexes"] for v in j["volumes"]),
+          f"{what}: the ranks' hexes add up to the volumes'")
+
+
+def example(name):
+    return lambda ctx: os.path.join(ctx.examples, "cad", name + ".step")
+
+
+def split_case(make_input, nps):
+    """One group larger than a rank's share (docs/MPI.md "Split groups"): its surfaces on one rank,
+    its volumes' interiors on others; --gather writes serial's bytes, the report says where each
+    volume went; --no-split keeps the group whole and writes the same bytes."""
+    def run(ctx):
+        step = make_input(ctx)
+        serial = os.path.join(ctx.tmp, "serial.msh")
+        s = subprocess.run([ctx.cli, "sweep", step, "-o", serial, "-q"], capture_output=True, text=True, timeout=120)
+        check(s.returncode == 0, f"serial sweep failed: {s.stderr}")
+        want = open(serial, "rb").read()
+        for np_ in nps:
+            for extra in ([], ["--no-split"]) if np_ == nps[-1] else ([],):
+                tag = f"-np {np_} {' '.join(extra)}"
+                out, rep = f"np{np_}{len(extra)}.msh", f"np{np_}{len(extra)}.json"
+                p = mpirun(["sweep", step, "-o", out, "--gather", "--report", rep, "-q"] + extra, np_, ctx)
+                check(p.returncode == 0, f"{tag}: exit {p.returncode}: {p.stderr[-800:]}")
+                check(open(os.path.join(ctx.tmp, out), "rb").read() == want, f"{tag}: not serial's bytes")
+                split_report(json.load(open(os.path.join(ctx.tmp, rep)))["mpi"], np_, tag, want_split=not extra)
+    return run
+
+
+CASES["split_rod_in_tube"] = split_case(example("rod_in_tube"), (2,))
+CASES["split_stacked"] = split_case(example("stacked"), (2, 3))
+CASES["split_pins_block"] = split_case(lambda ctx: pins_block(ctx, 6), (2, 4))
+
+
+@case
+def pieces_split_group(ctx):
+    """Without --gather a split group is assembled on its owner: the pieces (-np 2 and 4, .pvtu) are
+    still split_mesh's parts of the gathered mesh (points and hexes at their global ids, every hex
+    in exactly one piece), and the group's hexes are all in its owner's piece."""
+    step = pins_block(ctx, 6)
+    for np_ in (2, 4):
+        d = os.path.join(ctx.tmp, f"np{np_}")
+        os.makedirs(d)
+        for out in ("g.vtu", "m.pvtu"):
+            args = ["sweep", step, "-o", os.path.join(d, out), "-q"]
+            args += ["--gather"] if out == "g.vtu" else ["--report", os.path.join(d, "r.json")]
+            p = mpirun(args, np_, ctx)
+            check(p.returncode == 0, f"-np {np_} -o {out}: {p.stderr[-800:]}")
+        pts, hexes = vtu_mesh(os.path.join(d, "g.vtu"))
+        owner = json.load(open(os.path.join(d, "r.json")))["mpi"]["groups"][0]
+        check(owner["split"], f"-np {np_}: the block was not split")
+        for r in range(np_):
+            piece = os.path.join(d, f"m_{r}.vtu")
+            piece_is_split_of(piece, pts, hexes, f"-np {np_} piece {r}")
+            n = len(vtu_mesh(piece)[1])
+            check(n == (len(hexes) if r == owner["rank"] else 0), f"-np {np_}: piece {r} holds {n} hexes")
 
 
 CASES["fail_not_sweepable"] = fail_case(not_sweepable, 1)
 CASES["fail_target_of_both"] = fail_case(target_of_both, 1)
+# stacked is one group, split at -np 2 and 4: its surface stage fails on its owner.
+CASES["fail_split_target_of_both"] = fail_case(both_towards_shared("stacked", "cylinder", "loft"), 1)
 
 
 class Ctx:

@@ -123,5 +123,77 @@ TEST(AssignGroupsToRanks, MoreRanksThanGroupsGivesOneGroupEachAndNoRanksIsRefuse
   EXPECT_THROW(assign_groups_to_ranks(g, 0), InvalidInputError);
 }
 
+TEST(CadSweepGroups, VolumeCostsAddUpToTheGroupsCost) {
+  Topo t = six_volumes();
+  for (const CadSweepGroup& g : cad_sweep_groups(t.cls, 0.5)) {
+    ASSERT_EQ(g.volume_costs.size(), g.volumes.size());
+    EXPECT_NEAR(std::accumulate(g.volume_costs.begin(), g.volume_costs.end(), 0.0), g.cost, 1e-12);
+  }
+}
+
+/// One big group of many volumes and small ones beside it.
+std::vector<CadSweepGroup> big_and_small(std::size_t n_big, std::size_t n_small) {
+  std::vector<CadSweepGroup> g;
+  std::size_t v = 0;
+  CadSweepGroup big;
+  for (std::size_t k = 0; k < n_big; ++k) {
+    big.volumes.push_back(v++);
+    big.volume_costs.push_back(1.0 + static_cast<double>(k % 3));
+    big.cost += big.volume_costs.back();
+  }
+  g.push_back(big);
+  for (std::size_t k = 0; k < n_small; ++k) {
+    CadSweepGroup s;
+    s.volumes = {v++, v++};
+    s.volume_costs = {1.0, 2.0};
+    s.cost = 3.0;
+    g.push_back(s);
+  }
+  return g;
+}
+
+TEST(PlanCadRanks, OnlyAGroupAboveARanksShareIsSplitAndItsPartsAreBalanced) {
+  const std::vector<CadSweepGroup> g = big_and_small(60, 10);  // big: 119, small: 3 each, total 149
+  const std::size_t nv = 60 + 20;
+  CadSplitOptions o;
+  o.surface_share = 0.25;
+  for (int n : {2, 3, 4}) {
+    const CadRankPlan p = plan_cad_ranks(g, nv, n, o);
+    ASSERT_EQ(p.split.size(), g.size());
+    EXPECT_EQ(p.split[0], 1) << n << " ranks: 119 > 149 / n";
+    for (std::size_t k = 1; k < g.size(); ++k) EXPECT_EQ(p.split[k], 0) << "a small group stays whole";
+    std::vector<double> load(static_cast<std::size_t>(n), 0.0);
+    load[static_cast<std::size_t>(p.group_rank[0])] += o.surface_share * g[0].cost;
+    for (std::size_t k = 0; k < g[0].volumes.size(); ++k)
+      load[static_cast<std::size_t>(p.volume_rank[g[0].volumes[k]])] +=
+          (1 - o.surface_share) * g[0].volume_costs[k];
+    for (std::size_t k = 1; k < g.size(); ++k) {
+      load[static_cast<std::size_t>(p.group_rank[k])] += g[k].cost;
+      for (std::size_t v : g[k].volumes) EXPECT_EQ(p.volume_rank[v], p.group_rank[k]) << "whole: one rank";
+    }
+    const auto [lo, hi] = std::minmax_element(load.begin(), load.end());
+    EXPECT_LE(*hi - *lo, o.surface_share * g[0].cost) << n << " ranks: apart by at most the largest item";
+    EXPECT_GT(*lo, 0.0) << n << " ranks: every rank has work";
+    const CadRankPlan again = plan_cad_ranks(g, nv, n, o);
+    EXPECT_EQ(again.group_rank, p.group_rank);
+    EXPECT_EQ(again.volume_rank, p.volume_rank);
+  }
+}
+
+TEST(PlanCadRanks, NoSplitOnOneRankOrWhenDisabledIsTheGroupAssignment) {
+  const std::vector<CadSweepGroup> g = big_and_small(8, 5);
+  for (int n : {1, 2, 3}) {
+    CadSplitOptions o;
+    o.enabled = n == 1;  // one rank: nothing to split over
+    const CadRankPlan p = plan_cad_ranks(g, 18, n, o);
+    EXPECT_EQ(p.group_rank, assign_groups_to_ranks(g, n));
+    for (char s : p.split) EXPECT_EQ(s, 0);
+  }
+  CadSplitOptions high;
+  high.above_share = 100.0;
+  for (char s : plan_cad_ranks(g, 18, 2, high).split) EXPECT_EQ(s, 0);
+  EXPECT_THROW(plan_cad_ranks(g, 18, 0), InvalidInputError);
+}
+
 }  // namespace
 }  // namespace rigidsweep

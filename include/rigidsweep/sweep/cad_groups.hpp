@@ -35,7 +35,7 @@ struct CadSplitOptions {
   double above_share = 1.0;
   /// The part of a group's cost that is its surface stage (one rank's), the rest its volumes'
   /// interiors (measured: docs/BENCHMARKS.md "MPI assembly").
-  double surface_share = 0.5;
+  double surface_share = 0.9;
 };
 
 /// Where each piece of work goes: whole groups, and for a split group its surface stage (its
