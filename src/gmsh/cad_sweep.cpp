@@ -1280,6 +1280,10 @@ CadSweepResult assemble_cad_group(CadGroupSurface&& s, std::vector<CadVolumeInte
   res.times.surface_meshing = s.times.surface_meshing;
   res.times.linking = s.times.linking;
   res.times.projection = s.times.projection;
+  res.times.in_gmsh = s.times.in_gmsh;
+  // The work in it (sweep_cad() times the whole pass instead; a split group's parts ran apart).
+  res.times.total = res.times.surface_meshing + res.times.linking + res.times.projection + res.times.layers +
+                    res.times.assembly + res.times.check;
   return res;
 }
 
