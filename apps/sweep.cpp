@@ -563,9 +563,10 @@ void add_sweep_command(CLI::App& app) {
       ->capture_default_str()
       ->group(out_group);
   sub->add_flag("--binary", args->binary, "Binary .msh output")->group(out_group);
-  sub->add_flag("--stream", args->stream,
-                "Write the hexes layer by layer as they are made, holding a few layers instead of the mesh: "
-                ".msh (binary MSH 4.1), .vtu (raw appended data) or .exo; linear hexes, a spec with a path")
+  sub->add_flag(
+         "--stream", args->stream,
+         "Write the hexes layer by layer as they are made, holding a few layers instead of the mesh: "
+         ".msh (binary MSH 4.1), .vtu (raw appended data) or .exo; hex8, hex20 or hex27; a spec with a path")
       ->group(out_group);
   add_vtu_write_flags(*sub, args->write, out_group);
   sub->add_flag("-q,--quiet", args->quiet, "Print only warnings and errors")->group(out_group);

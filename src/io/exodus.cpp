@@ -401,15 +401,26 @@ public:
     std::vector<std::string> coord_names{"x", "y", "z"};
     auto cn = name_ptrs(coord_names);
     exo_.check(ex_put_coord_names(id, cn.data()), "coordinate names");
-    exo_.check(ex_put_elem_block(id, 1, "HEX8", hexes, 8, 0), "element block");
+    npe_ = l.nodes_per_hex;
+    next_edge_ = l.n_corner_nodes();
+    next_face_ = l.n_corner_nodes() + l.n_mid_edge_nodes();
+    const std::string type = fmt::format("HEX{}", npe_);
+    exo_.check(ex_put_elem_block(id, 1, type.c_str(), hexes, npe_, 0), "element block");
     exo_.check(ex_put_name(id, EX_ELEM_BLOCK, 1, l.volume_name.empty() ? "volume" : l.volume_name.c_str()),
                "block name");
     std::vector<std::string> names;
+    // A set's entries ascend: its corners layer by layer, then its mid-edge nodes layer by layer,
+    // then its mid-face nodes (the order of the node blocks, HexStreamLayout).
+    edge_at_.clear();
+    face_at_.clear();
     for (std::size_t k = 0; k < l.node_sets.size(); ++k) {
       const auto& ns = l.node_sets[k];
-      exo_.check(ex_put_node_set_param(id, static_cast<ex_entity_id>(k + 1),
-                                       static_cast<int64_t>(ns.local.size() * ns.layers.size()), 0),
-                 "node set");
+      int64_t count = static_cast<int64_t>(ns.local.size() * ns.layers.size());
+      edge_at_.push_back(count);
+      for (Index c : ns.mid_edge_nodes) count += c;
+      face_at_.push_back(count);
+      for (Index c : ns.mid_face_nodes) count += c;
+      exo_.check(ex_put_node_set_param(id, static_cast<ex_entity_id>(k + 1), count, 0), "node set");
       names.push_back(ns.name);
     }
     if (!names.empty()) {
@@ -439,16 +450,24 @@ public:
     side_done_.assign(l.surfaces.size(), 0);
   }
 
-  void nodes(Index k, std::span<const Vec3> x) override {
-    const int id = exo_.id();
+  /// Nodes first .. first + x.size() - 1 (0-based).
+  void coords(int64_t first, std::span<const Vec3> x) {
+    if (x.empty()) return;
     std::vector<double> cx(x.size()), cy(x.size()), cz(x.size());
     for (std::size_t i = 0; i < x.size(); ++i) {
       cx[i] = x[i].x();
       cy[i] = x[i].y();
       cz[i] = x[i].z();
     }
+    exo_.check(
+        ex_put_n_coord(exo_.id(), first + 1, static_cast<int64_t>(x.size()), cx.data(), cy.data(), cz.data()),
+        "coordinates");
+  }
+
+  void nodes(Index k, std::span<const Vec3> x) override {
+    const int id = exo_.id();
     const int64_t n = lay_.nodes_per_layer, first = static_cast<int64_t>(k) * n;
-    if (n > 0) exo_.check(ex_put_n_coord(id, first + 1, n, cx.data(), cy.data(), cz.data()), "coordinates");
+    coords(first, x);
     for (std::size_t s = 0; s < lay_.node_sets.size(); ++s) {
       const auto& ns = lay_.node_sets[s];
       if (std::find(ns.layers.begin(), ns.layers.end(), k) == ns.layers.end() || ns.local.empty()) continue;
@@ -465,9 +484,41 @@ public:
     const int id = exo_.id();
     const int64_t m = lay_.hexes_per_layer, first = static_cast<int64_t>(b.layer) * m;
     std::vector<int> conn;
-    conn.reserve(b.hexes.size() * 8);
-    for (const Hex& h : b.hexes)
-      for (Index v : h) conn.push_back(v + 1);  // HEX8 order is VTK's
+    conn.reserve(b.hexes.size() * static_cast<std::size_t>(npe_));
+    if (npe_ == 8) {
+      for (const Hex& h : b.hexes)
+        for (Index v : h) conn.push_back(v + 1);  // HEX8 order is VTK's
+    } else {
+      for (const Hex27& h : b.hexes2)
+        for (std::size_t k = 0; k < static_cast<std::size_t>(npe_); ++k)
+          conn.push_back(h[static_cast<std::size_t>(gmsh_of_exodus[k])] + 1);
+      // The layer's new nodes at their places, and the node sets' entries among them.
+      coords(next_edge_, b.mid_edge_x);
+      next_edge_ += static_cast<int64_t>(b.mid_edge_x.size());
+      if (npe_ == 27) {
+        coords(next_face_, b.mid_face_x);
+        next_face_ += static_cast<int64_t>(b.mid_face_x.size());
+        coords(lay_.n_corner_nodes() + lay_.n_mid_edge_nodes() + lay_.n_mid_face_nodes() + first, b.centre_x);
+      }
+      for (std::size_t s = 0; s < lay_.node_sets.size(); ++s) {
+        const auto& ns = lay_.node_sets[s];
+        const auto kk = static_cast<std::size_t>(b.layer);
+        const int64_t ne = ns.mid_edge_nodes.empty() ? 0 : ns.mid_edge_nodes[kk];
+        const int64_t nf = ns.mid_face_nodes.empty() ? 0 : ns.mid_face_nodes[kk];
+        std::vector<int> v;
+        for (Index i : b.set_mid_nodes[s]) v.push_back(static_cast<int>(i) + 1);
+        if (ne > 0)
+          exo_.check(ex_put_partial_set(id, EX_NODE_SET, static_cast<ex_entity_id>(s + 1), edge_at_[s] + 1,
+                                        ne, v.data(), nullptr),
+                     "node set");
+        if (nf > 0)
+          exo_.check(ex_put_partial_set(id, EX_NODE_SET, static_cast<ex_entity_id>(s + 1), face_at_[s] + 1,
+                                        nf, v.data() + ne, nullptr),
+                     "node set");
+        edge_at_[s] += ne;
+        face_at_[s] += nf;
+      }
+    }
     exo_.check(ex_put_n_elem_conn(id, 1, first + 1, m, conn.data()), "connectivity");
     for (std::size_t g = 0; g < b.quads.size(); ++g) {
       if (b.quads[g].empty()) continue;
@@ -507,7 +558,10 @@ public:
 private:
   ExoFile exo_;
   HexStreamLayout lay_;
+  int npe_ = 8;
   std::vector<int64_t> set_done_, side_done_;
+  std::vector<int64_t> edge_at_, face_at_;  // per node set: where its next mid-edge / mid-face entries go
+  int64_t next_edge_ = 0, next_face_ = 0;   // the next layer's first mid-edge / mid-face node
 };
 
 }  // namespace

@@ -19,10 +19,12 @@
 #include <vector>
 
 #include "formats.hpp"
+#include "second_order.hpp"
 
 namespace rigidsweep {
 
 namespace fs = std::filesystem;
+using io_detail::gmsh_of_vtk;
 using io_detail::msh41_binary_prelude;
 
 namespace {
@@ -76,7 +78,10 @@ struct HexStreamWriter::Impl {
   bool begun = false, ended = false;
   Index next_nodes = 0, next_hexes = 0;
   std::uint64_t n = 0, m = 0, L = 0, N = 0, nh = 0, nq = 0, nc = 0, size = 0;
-  std::vector<std::uint64_t> gstart, gdone;  // per group: first quad index among the quads, written
+  std::uint64_t npe = 8, npq = 4;                     // nodes per hex, per face quad
+  std::vector<std::uint64_t> edge_start, face_start;  // second order: per layer, its first mid node
+  std::uint64_t centre_start = 0;                     // hex27: the first centre
+  std::vector<std::uint64_t> gstart, gdone;           // per group: first quad index among the quads, written
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
   bool boxed = false;
   // MSH
@@ -147,23 +152,23 @@ struct HexStreamWriter::Impl {
       put(b, v);
     put(b, std::int32_t{3});
     put(b, std::int32_t{1});
-    put(b, std::int32_t{5});
+    put(b, std::int32_t{npe == 20 ? 17 : (npe == 27 ? 12 : 5)});  // hex8, hex20, hex27
     put(b, nh);
     write_at(at, b);
     at += b.size();
     elem_hexes = at;
-    at += nh * 72;
+    at += nh * 8 * (1 + npe);
     for (std::size_t g = 0; g < lay.surfaces.size(); ++g) {
       const std::uint64_t q = gcount(g);
       b.clear();
       put(b, std::int32_t{2});
       put(b, static_cast<std::int32_t>(g + 1));
-      put(b, std::int32_t{3});
+      put(b, std::int32_t{npq == 8 ? 16 : (npq == 9 ? 10 : 3)});  // quad4, quad8, quad9
       put(b, q);
       write_at(at, b);
       at += b.size();
       elem_group.push_back(at);
-      at += q * 40;
+      at += q * 8 * (1 + npq);
     }
     b = "\n$EndElements\n";
     write_at(at, b);
@@ -190,7 +195,7 @@ struct HexStreamWriter::Impl {
     }
     std::vector<std::pair<std::string, std::string>> arrays{{"layer", "Int32"}};
     for (const std::string& f : lay.cell_fields) arrays.emplace_back(f, "Float64");
-    const std::uint64_t conn = nh * 8 + nq * 4;
+    const std::uint64_t conn = nh * npe + nq * npq;
     const std::string head = io_detail::vtu_appended_head(N, nc, groups, arrays, conn);
     write_at(0, head);
     std::uint64_t at = head.size();
@@ -211,14 +216,40 @@ struct HexStreamWriter::Impl {
     vtu_conn = array(conn * 8);
     const std::uint64_t offsets = array(nc * 8);
     write_run(offsets, nc, 8, [&](std::string& s, std::uint64_t c) {
-      put(s, static_cast<std::int64_t>(c < nh ? (c + 1) * 8 : nh * 8 + (c - nh + 1) * 4));
+      put(s, static_cast<std::int64_t>(c < nh ? (c + 1) * npe : nh * npe + (c - nh + 1) * npq));
     });
+    // VTK_HEXAHEDRON 12, VTK_QUADRATIC_HEXAHEDRON 25, VTK_TRIQUADRATIC_HEXAHEDRON 29; VTK_QUAD 9,
+    // VTK_QUADRATIC_QUAD 23, VTK_BIQUADRATIC_QUAD 28 (write_vtu_hex's).
+    const std::uint8_t hex_type = npe == 20 ? 25 : (npe == 27 ? 29 : 12);
+    const std::uint8_t quad_type = npq == 8 ? 23 : (npq == 9 ? 28 : 9);
     const std::uint64_t types = array(nc);
-    write_run(types, nc, 1,
-              [&](std::string& s, std::uint64_t c) { put(s, static_cast<std::uint8_t>(c < nh ? 12 : 9)); });
+    write_run(types, nc, 1, [&](std::string& s, std::uint64_t c) { put(s, c < nh ? hex_type : quad_type); });
     const std::string tail = io_detail::vtu_appended_tail();
     write_at(at, tail);
     size = at + tail.size();
+  }
+
+  /// Nodes first.. (x): finite, and into the bounding box ($Entities).
+  void check_and_box(std::uint64_t first, std::span<const Vec3> x) {
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      if (!x[j].allFinite())
+        throw InvalidMeshError(fmt::format("node {} has a non-finite coordinate ({}, {}, {})", first + j,
+                                           x[j].x(), x[j].y(), x[j].z()),
+                               -1, static_cast<std::int64_t>(first + j));
+      if (!boxed) {
+        lo = hi = x[j];
+        boxed = true;
+      }
+      lo = lo.cwiseMin(x[j]);
+      hi = hi.cwiseMax(x[j]);
+    }
+  }
+
+  void write_coords(std::uint64_t first, std::span<const Vec3> x) {
+    const std::uint64_t off = msh ? node_coords : vtu_points;
+    write_run(off + first * 24, x.size(), 24, [&](std::string& b, std::uint64_t j) {
+      for (int k = 0; k < 3; ++k) put(b, double{x[j][k]});
+    });
   }
 
   std::uint64_t gcount(std::size_t g) const {
@@ -271,6 +302,21 @@ void HexStreamWriter::begin(const HexStreamLayout& layout) {
       throw InvalidInputError(
           fmt::format("streamed mesh: face group '{}' gives {} layer counts for {} layers", g.name,
                       g.quads_per_layer.size(), layout.hex_layers));
+  if (layout.nodes_per_hex != 8 && layout.nodes_per_hex != 20 && layout.nodes_per_hex != 27)
+    throw InvalidInputError(
+        fmt::format("streamed mesh: {} nodes per hex (expected 8, 20 or 27)", layout.nodes_per_hex));
+  const std::size_t want_edges = layout.nodes_per_hex > 8 ? static_cast<std::size_t>(layout.hex_layers) : 0;
+  const std::size_t want_faces = layout.nodes_per_hex == 27 ? static_cast<std::size_t>(layout.hex_layers) : 0;
+  if (layout.mid_edge_nodes.size() != want_edges || layout.mid_face_nodes.size() != want_faces)
+    throw InvalidInputError(fmt::format(
+        "streamed mesh: {} mid-edge and {} mid-face node counts for {} layers of {}-node hexes",
+        layout.mid_edge_nodes.size(), layout.mid_face_nodes.size(), layout.hex_layers, layout.nodes_per_hex));
+  for (const auto& ns : layout.node_sets)
+    for (const std::vector<Index>* v : {&ns.mid_edge_nodes, &ns.mid_face_nodes})
+      if (!v->empty() && v->size() != want_edges)
+        throw InvalidInputError(
+            fmt::format("streamed mesh: node set '{}' has {} mid-node counts for {} layers", ns.name,
+                        v->size(), want_edges));
   std::vector<std::string> seen{"layer"};
   for (const std::string& f : layout.cell_fields) {
     if (f.empty()) throw InvalidInputError("a cell field has an empty name");
@@ -283,6 +329,20 @@ void HexStreamWriter::begin(const HexStreamLayout& layout) {
   s.m = static_cast<std::uint64_t>(layout.hexes_per_layer);
   s.L = static_cast<std::uint64_t>(layout.hex_layers);
   s.N = static_cast<std::uint64_t>(layout.n_nodes());
+  s.npe = static_cast<std::uint64_t>(layout.nodes_per_hex);
+  s.npq = static_cast<std::uint64_t>(layout.nodes_per_quad());
+  {
+    std::uint64_t e = static_cast<std::uint64_t>(layout.n_corner_nodes());
+    for (Index c : layout.mid_edge_nodes) {
+      s.edge_start.push_back(e);
+      e += static_cast<std::uint64_t>(c);
+    }
+    for (Index c : layout.mid_face_nodes) {
+      s.face_start.push_back(e);
+      e += static_cast<std::uint64_t>(c);
+    }
+    s.centre_start = e;
+  }
   s.nh = static_cast<std::uint64_t>(layout.n_hexes());
   s.nq = static_cast<std::uint64_t>(layout.n_quads());
   s.nc = s.nh + s.nq;
@@ -310,27 +370,13 @@ void HexStreamWriter::nodes(Index node_layer, std::span<const Vec3> x) {
     throw InvalidInputError(
         fmt::format("streamed mesh: node layer {} ({} nodes) out of order or size", node_layer, x.size()));
   const std::uint64_t first = static_cast<std::uint64_t>(node_layer) * s.n;
-  for (std::size_t j = 0; j < x.size(); ++j) {
-    if (!x[j].allFinite())
-      throw InvalidMeshError(fmt::format("node {} has a non-finite coordinate ({}, {}, {})", first + j,
-                                         x[j].x(), x[j].y(), x[j].z()),
-                             -1, static_cast<std::int64_t>(first + j));
-    if (!s.boxed) {
-      s.lo = s.hi = x[j];
-      s.boxed = true;
-    }
-    s.lo = s.lo.cwiseMin(x[j]);
-    s.hi = s.hi.cwiseMax(x[j]);
-  }
+  s.check_and_box(first, x);
   if (s.exo) {
     s.exo->nodes(node_layer, x);
     ++s.next_nodes;
     return;
   }
-  const std::uint64_t off = s.msh ? s.node_coords : s.vtu_points;
-  s.write_run(off + first * 24, x.size(), 24, [&](std::string& b, std::uint64_t j) {
-    for (int k = 0; k < 3; ++k) put(b, double{x[j][k]});
-  });
+  s.write_coords(first, x);
   ++s.next_nodes;
 }
 
@@ -363,6 +409,61 @@ void HexStreamWriter::hexes(const HexLayerBlock& blk) {
       if (v < 0 || static_cast<std::uint64_t>(v) >= s.N)
         throw InvalidMeshError(
             fmt::format("hex of layer {} refers to node {}, but the mesh has {} nodes", k, v, s.N));
+  const bool order2 = s.npe > 8;
+  if (order2) {
+    // The second-order parts: each hex's nodes (corners as `hexes`), the quads', the new nodes.
+    const auto want_e = static_cast<std::size_t>(s.lay.mid_edge_nodes[k]);
+    const std::size_t want_f = s.npe == 27 ? static_cast<std::size_t>(s.lay.mid_face_nodes[k]) : 0;
+    const std::size_t want_c = s.npe == 27 ? s.m : 0;
+    if (blk.hexes2.size() != s.m || blk.quads2.size() != ng || blk.mid_edge_x.size() != want_e ||
+        blk.mid_face_x.size() != want_f || blk.centre_x.size() != want_c ||
+        blk.set_mid_nodes.size() != s.lay.node_sets.size())
+      throw InvalidInputError(fmt::format(
+          "streamed mesh: hex layer {} lacks its second-order nodes or has the wrong number of them", k));
+    for (std::size_t c = 0; c < s.m; ++c)
+      for (std::size_t i = 0; i < s.npe; ++i) {
+        const Index v = blk.hexes2[c][i];
+        if (v < 0 || static_cast<std::uint64_t>(v) >= s.N || (i < 8 && v != blk.hexes[c][i]))
+          throw InvalidMeshError(fmt::format("second-order hex {} has node {} at local node {} (the mesh has "
+                                             "{} nodes)",
+                                             first + c, v, i, s.N),
+                                 static_cast<std::int64_t>(first + c), v);
+      }
+    for (std::size_t g = 0; g < ng; ++g) {
+      if (blk.quads2[g].size() != blk.quads[g].size())
+        throw InvalidInputError(fmt::format("streamed mesh: face group '{}' has {} second-order quads for {}",
+                                            s.lay.surfaces[g].name, blk.quads2[g].size(),
+                                            blk.quads[g].size()));
+      for (const auto& q : blk.quads2[g])
+        for (std::size_t i = 0; i < s.npq; ++i)
+          if (q[i] < 0 || static_cast<std::uint64_t>(q[i]) >= s.N)
+            throw InvalidMeshError(
+                fmt::format("a quad of face group '{}' refers to node {}, but the mesh has {} nodes",
+                            s.lay.surfaces[g].name, q[i], s.N));
+    }
+    for (std::size_t i = 0; i < s.lay.node_sets.size(); ++i) {
+      const auto& ns = s.lay.node_sets[i];
+      const std::size_t want =
+          (ns.mid_edge_nodes.empty() ? 0 : static_cast<std::size_t>(ns.mid_edge_nodes[k])) +
+          (ns.mid_face_nodes.empty() ? 0 : static_cast<std::size_t>(ns.mid_face_nodes[k]));
+      if (blk.set_mid_nodes[i].size() != want)
+        throw InvalidInputError(
+            fmt::format("streamed mesh: node set '{}' gets {} mid nodes in layer {}, not {}", ns.name,
+                        blk.set_mid_nodes[i].size(), k, want));
+    }
+    s.check_and_box(s.edge_start[k], blk.mid_edge_x);
+    if (s.npe == 27) {
+      s.check_and_box(s.face_start[k], blk.mid_face_x);
+      s.check_and_box(s.centre_start + first, blk.centre_x);
+    }
+    if (!s.exo) {
+      s.write_coords(s.edge_start[k], blk.mid_edge_x);
+      if (s.npe == 27) {
+        s.write_coords(s.face_start[k], blk.mid_face_x);
+        s.write_coords(s.centre_start + first, blk.centre_x);
+      }
+    }
+  }
   // The value of cell array a (0: layer, then the fields) at hex c of this layer.
   const auto value = [&](std::size_t a, std::size_t c) {
     return a == 0 ? static_cast<double>(k) : blk.fields[a - 1][c];
@@ -371,9 +472,14 @@ void HexStreamWriter::hexes(const HexLayerBlock& blk) {
   if (s.exo) {
     s.exo->hexes(blk);
   } else if (s.msh) {
-    s.write_run(s.elem_hexes + first * 72, s.m, 72, [&](std::string& b, std::uint64_t c) {
+    const std::uint64_t hex_bytes = 8 * (1 + s.npe), quad_bytes = 8 * (1 + s.npq);
+    s.write_run(s.elem_hexes + first * hex_bytes, s.m, hex_bytes, [&](std::string& b, std::uint64_t c) {
       put(b, first + c + 1);
-      for (Index v : blk.hexes[c]) put(b, static_cast<std::uint64_t>(v) + 1);
+      if (!order2)
+        for (Index v : blk.hexes[c]) put(b, static_cast<std::uint64_t>(v) + 1);
+      else
+        for (std::size_t i = 0; i < s.npe; ++i)
+          put(b, static_cast<std::uint64_t>(blk.hexes2[c][i]) + 1);  // Gmsh's order
     });
     for (std::size_t a = 0; a < na; ++a)
       s.write_run(s.data_records[a] + first * 12, s.m, 12, [&](std::string& b, std::uint64_t c) {
@@ -382,10 +488,14 @@ void HexStreamWriter::hexes(const HexLayerBlock& blk) {
       });
     for (std::size_t g = 0; g < ng; ++g) {
       const std::uint64_t q0 = s.gstart[g] + s.gdone[g];
-      s.write_run(s.elem_group[g] + s.gdone[g] * 40, blk.quads[g].size(), 40,
+      s.write_run(s.elem_group[g] + s.gdone[g] * quad_bytes, blk.quads[g].size(), quad_bytes,
                   [&](std::string& b, std::uint64_t i) {
                     put(b, s.nh + q0 + i + 1);
-                    for (Index v : blk.quads[g][i]) put(b, static_cast<std::uint64_t>(v) + 1);
+                    if (!order2)
+                      for (Index v : blk.quads[g][i]) put(b, static_cast<std::uint64_t>(v) + 1);
+                    else
+                      for (std::size_t j = 0; j < s.npq; ++j)
+                        put(b, static_cast<std::uint64_t>(blk.quads2[g][i][j]) + 1);
                   });
       for (std::size_t a = 0; a < na; ++a)
         s.write_run(
@@ -404,17 +514,25 @@ void HexStreamWriter::hexes(const HexLayerBlock& blk) {
         put(b, blk.fields[a - 1][c]);
     };
     const auto bytes = [&](std::size_t a) -> std::uint64_t { return a == 0 ? 4 : 8; };
-    s.write_run(s.vtu_conn + first * 64, s.m, 64, [&](std::string& b, std::uint64_t c) {
-      for (Index v : blk.hexes[c]) put(b, static_cast<std::int64_t>(v));
+    s.write_run(s.vtu_conn + first * 8 * s.npe, s.m, 8 * s.npe, [&](std::string& b, std::uint64_t c) {
+      if (!order2)
+        for (Index v : blk.hexes[c]) put(b, static_cast<std::int64_t>(v));
+      else
+        for (std::size_t i = 0; i < s.npe; ++i)  // VTK's order
+          put(b, static_cast<std::int64_t>(blk.hexes2[c][static_cast<std::size_t>(gmsh_of_vtk[i])]));
     });
     for (std::size_t a = 0; a < na; ++a)
       s.write_run(s.vtu_cell[a] + first * bytes(a), s.m, bytes(a),
                   [&](std::string& b, std::uint64_t c) { put_value(b, a, c); });
     for (std::size_t g = 0; g < ng; ++g) {
       const std::uint64_t q0 = s.gstart[g] + s.gdone[g];
-      s.write_run(s.vtu_conn + s.nh * 64 + q0 * 32, blk.quads[g].size(), 32,
+      s.write_run(s.vtu_conn + s.nh * 8 * s.npe + q0 * 8 * s.npq, blk.quads[g].size(), 8 * s.npq,
                   [&](std::string& b, std::uint64_t i) {
-                    for (Index v : blk.quads[g][i]) put(b, static_cast<std::int64_t>(v));
+                    if (!order2)
+                      for (Index v : blk.quads[g][i]) put(b, static_cast<std::int64_t>(v));
+                    else  // quad8/quad9: Gmsh's order is VTK's
+                      for (std::size_t j = 0; j < s.npq; ++j)
+                        put(b, static_cast<std::int64_t>(blk.quads2[g][i][j]));
                   });
       for (std::size_t a = 0; a < na; ++a)
         s.write_run(

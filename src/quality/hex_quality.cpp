@@ -129,6 +129,24 @@ std::array<Vec3, 8> corners_of(std::span<const Vec3> nodes, const Hex& hex, std:
   return p;
 }
 
+/// The next hex's curved Jacobian into the summary (ids in call order); `sum` of the ratios.
+void add_curved_to(CurvedSummary& c, double& sum, const CurvedJacobian& j) {
+  const double q = j.ratio();
+  const auto id = static_cast<Index>(c.ratio.count);
+  if (c.ratio.count == 0 || q < c.ratio.min) c.ratio.min = q, c.ratio.argmin = id;
+  if (c.ratio.count == 0 || q > c.ratio.max) c.ratio.max = q, c.ratio.argmax = id;
+  sum += q;
+  ++c.ratio.count;
+  if (j.n_nonpositive > 0) {
+    ++c.n_nonpositive;
+    if (c.nonpositive.size() < 100) c.nonpositive.push_back(id);
+  }
+}
+
+void finish_curved(CurvedSummary& c, double sum) {
+  if (c.ratio.count > 0) c.ratio.mean = sum / static_cast<double>(c.ratio.count);
+}
+
 }  // namespace
 
 std::array<double, 9> hex_scaled_jacobian_samples(std::span<const Vec3, 8> p) noexcept {
@@ -204,19 +222,8 @@ QualityReport hex_quality_report(const HexMesh& mesh, const QualityOptions& opti
   CurvedSummary& c = r.curved;
   c.nodes_per_hex = mesh.nodes_per_hex;
   double sum = 0.0;
-  for (std::size_t h = 0; h < cj.size(); ++h) {
-    const double q = cj[h].ratio();
-    const auto id = static_cast<Index>(h);
-    if (c.ratio.count == 0 || q < c.ratio.min) c.ratio.min = q, c.ratio.argmin = id;
-    if (c.ratio.count == 0 || q > c.ratio.max) c.ratio.max = q, c.ratio.argmax = id;
-    sum += q;
-    ++c.ratio.count;
-    if (cj[h].n_nonpositive > 0) {
-      ++c.n_nonpositive;
-      if (c.nonpositive.size() < 100) c.nonpositive.push_back(id);
-    }
-  }
-  if (c.ratio.count > 0) c.ratio.mean = sum / static_cast<double>(c.ratio.count);
+  for (const CurvedJacobian& j : cj) add_curved_to(c, sum, j);
+  finish_curved(c, sum);
   return r;
 }
 
@@ -224,6 +231,8 @@ struct HexQualityStream::Impl {
   QualityOptions options;  // before the builder, which keeps a reference to it
   detail::ReportBuilder builder;
   bool layered;
+  CurvedSummary curved;
+  double curved_sum = 0.0;
   Impl(std::size_t n, bool l, const QualityOptions& o) : options(o), builder(options, n, l), layered(l) {}
 };
 
@@ -246,10 +255,20 @@ ElementMetrics HexQualityStream::add(std::span<const Vec3, 8> p, Index layer) {
   return m;
 }
 
+void HexQualityStream::add_curved(const CurvedJacobian& j, int nodes_per_hex) {
+  impl_->curved.nodes_per_hex = nodes_per_hex;
+  add_curved_to(impl_->curved, impl_->curved_sum, j);
+}
+
 QualityReport HexQualityStream::finish() {
-  return std::move(impl_->builder)
-      .finish([](Index) { return Vec3(Vec3::Zero()); },
-              [](Index h) { return static_cast<std::int64_t>(h) + 1; });
+  QualityReport r = std::move(impl_->builder)
+                        .finish([](Index) { return Vec3(Vec3::Zero()); },
+                                [](Index h) { return static_cast<std::int64_t>(h) + 1; });
+  if (impl_->curved.nodes_per_hex > 8) {
+    r.curved = impl_->curved;
+    finish_curved(r.curved, impl_->curved_sum);
+  }
+  return r;
 }
 
 }  // namespace rigidsweep

@@ -14,6 +14,7 @@
 #include <rigidsweep/sweep/sweeper.hpp>
 #include <unordered_set>
 
+#include "high_order_stream.hpp"
 #include "util/index.hpp"
 #include "util/stopwatch.hpp"
 
@@ -395,11 +396,6 @@ std::uint64_t edge_key(Index a, Index b) {
 
 SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const QualityOptions& quality_options) {
   Impl& s = *impl_;
-  if (s.spec.element != HexElement::hex8)
-    throw InvalidInputError(fmt::format(
-        "a streamed sweep makes linear hexes (hex8); {} places its mid nodes on the whole mesh: sweep it "
-        "without streaming",
-        hex_element_name(s.spec.element)));
   s.get_proj();
   SweepResult r;
   r.streamed = true;
@@ -453,6 +449,43 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
       if (bedges.count(edge_key(quads[sz(fi)][sz(i)], quads[sz(fi)][sz(j)]))) side_faces.emplace_back(fi, e);
     }
   }
+  // Second order: the mid nodes of each layer as it is made (high_order_stream.hpp), the edges
+  // along the path placed as make_second_order() places them, by the frames at the half layers.
+  const bool order2 = s.spec.element != HexElement::hex8;
+  std::optional<detail::SweptSecondOrder> ho;
+  std::vector<SectionFrame> half_frames;
+  if (order2) {
+    ho.emplace(s.spec.element, n, quads, L);
+    const std::vector<double>& tk = ls.t();
+    std::vector<double> t;
+    for (std::size_t k = 0; k + 1 < tk.size(); ++k) {
+      t.push_back(tk[k]);
+      t.push_back(0.5 * (tk[k] + tk[k + 1]));
+    }
+    t.push_back(tk.back());
+    const std::vector<SectionFrame> all = path_frames(s.spec.path, t);  // one call, as in memory
+    for (std::size_t k = 0; k + 1 < tk.size(); ++k) half_frames.push_back(all[2 * k + 1]);
+  }
+  // Group g's faces in hex layer k: (quad, local face) and the quads' corners.
+  const auto group_faces = [&](std::size_t g, Index k, std::vector<std::pair<Index, int>>& faces,
+                               std::vector<Quad>& corners) {
+    faces.clear();
+    corners.clear();
+    const auto add = [&](Index fi, int lf) {
+      const auto& q = quads[sz(fi)];
+      const Hex h{k * n + q[0],       k * n + q[1],       k * n + q[2],       k * n + q[3],
+                  (k + 1) * n + q[0], (k + 1) * n + q[1], (k + 1) * n + q[2], (k + 1) * n + q[3]};
+      const auto& loc = hex_local_faces[sz(lf)];
+      faces.emplace_back(fi, lf);
+      corners.push_back(Quad{h[sz(loc[0])], h[sz(loc[1])], h[sz(loc[2])], h[sz(loc[3])]});
+    };
+    if (g == 0 && k == 0)
+      for (Index fi = 0; fi < m; ++fi) add(fi, 4);
+    if (g == 1 && k == L - 1)
+      for (Index fi = 0; fi < m; ++fi) add(fi, 5);
+    if (g == 2)
+      for (const auto& [fi, e] : side_faces) add(fi, e);
+  };
   HexStreamLayout layout;
   layout.nodes_per_layer = n;
   layout.hex_layers = L;
@@ -471,7 +504,28 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
     for (const auto& loop : s.topo->boundary_loops) bnodes.insert(bnodes.end(), loop.begin(), loop.end());
     std::sort(bnodes.begin(), bnodes.end());
     bnodes.erase(std::unique(bnodes.begin(), bnodes.end()), bnodes.end());
-    layout.node_sets = {{"source", all, {0}}, {"target", all, {L}}, {"side", bnodes, every}};
+    layout.node_sets = {
+        {"source", all, {0}, {}, {}}, {"target", all, {L}, {}, {}}, {"side", bnodes, every, {}, {}}};
+  }
+  if (ho) {
+    layout.nodes_per_hex = ho->nodes_per_hex();
+    for (Index k = 0; k < L; ++k) {
+      layout.mid_edge_nodes.push_back(ho->edge_nodes(k));
+      if (ho->nodes_per_hex() == 27) layout.mid_face_nodes.push_back(ho->face_nodes(k));
+    }
+    // elevate_hex_order() adds a face group's mid nodes to the node set of its name.
+    std::vector<std::pair<Index, int>> faces;
+    std::vector<Quad> corners;
+    for (std::size_t g = 0; g < 3; ++g) {
+      HexStreamLayout::NodeSet& ns = layout.node_sets[g];
+      for (Index k = 0; k < L; ++k) {
+        group_faces(g, k, faces, corners);
+        Index n_edge = 0;
+        const std::vector<Index> v = ho->set_entries(k, faces, corners, n_edge);
+        ns.mid_edge_nodes.push_back(n_edge);
+        ns.mid_face_nodes.push_back(static_cast<Index>(v.size()) - n_edge);
+      }
+    }
   }
   clock(t_assembly);
 
@@ -496,6 +550,10 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
   std::vector<double> sj(sz(m));
   std::array<std::vector<Quad>, 3> gq;
   std::array<std::vector<Index>, 3> go;
+  std::array<std::vector<std::array<Index, 9>>, 3> gq2;
+  std::array<std::vector<Index>, 3> set_mid;
+  std::array<std::vector<std::pair<Index, int>>, 3> gf;  // (quad, local face) of each group quad
+  Index first_nonpositive = -1;
   for (Index k = 0; k < L; ++k) {
     if (s.options.should_continue && !s.options.should_continue())
       throw NoValidResultError(
@@ -510,6 +568,7 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
     const Index base = k * n, top = (k + 1) * n, first = k * m;
     for (auto& v : gq) v.clear();
     for (auto& v : go) v.clear();
+    for (auto& v : gf) v.clear();
     for (Index fi = 0; fi < m; ++fi) {
       const auto& q = quads[sz(fi)];
       hexes[sz(fi)] = Hex{base + q[0], base + q[1], base + q[2], base + q[3],
@@ -520,6 +579,7 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
       const auto& loc = hex_local_faces[sz(lf)];
       gq[g].push_back(Quad{h[sz(loc[0])], h[sz(loc[1])], h[sz(loc[2])], h[sz(loc[3])]});
       go[g].push_back(first + fi);
+      gf[g].emplace_back(fi, lf);
     };
     if (k == 0)
       for (Index fi = 0; fi < m; ++fi) add(0, fi, 4);
@@ -546,6 +606,35 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
     clock(t_check);
     // The first inverted hex ends the output; the rest is only checked, for the same message.
     if (c.n_inverted > 0) writing = false;
+    if (ho && c.n_inverted == 0) {
+      // In memory an inverted hex ends the sweep before the mid nodes: then they are not made.
+      const std::vector<Vec2>&xl = x_lo, &xh = x_hi;
+      const SectionFrame& fr = half_frames[sz(k)];
+      ho->make_layer(k, lo, hi, [&](Index j) {
+        const Vec2 mid = 0.5 * (xl[sz(j)] + xh[sz(j)]);
+        return fr.map(mid);
+      });
+      const std::span<const CurvedJacobian> jac = ho->jacobians();
+      for (Index fi = 0; fi < m; ++fi) {
+        if (qs) qs->add_curved(jac[sz(fi)], ho->nodes_per_hex());
+        if (jac[sz(fi)].n_nonpositive > 0 && first_nonpositive < 0) first_nonpositive = k * m + fi;
+      }
+      // A hex still folded at a Gauss point: nothing is written (the in-memory CLI's refusal).
+      if (first_nonpositive >= 0) writing = false;
+      if (writing)
+        for (std::size_t g = 0; g < 3; ++g) {
+          gq2[g].clear();
+          const std::span<const Hex27> h2 = ho->hexes2();
+          for (std::size_t i = 0; i < gq[g].size(); ++i) {
+            const auto [fi, lf] = gf[g][i];
+            // The quad is the hex face's own corners in order: its quad9 is the face's (group_quad9()).
+            gq2[g].push_back(hex27_face_nodes(h2[sz(fi)], lf));
+          }
+          Index n_edge = 0;
+          set_mid[g] = ho->set_entries(k, gf[g], gq[g], n_edge);
+        }
+      clock(t_assembly);
+    }
     if (writing) {
       HexLayerBlock blk;
       blk.layer = k;
@@ -555,12 +644,22 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
         blk.owner.emplace_back(go[g]);
       }
       if (s.options.check_hexes) blk.fields.emplace_back(sj);
+      if (ho) {
+        blk.hexes2 = ho->hexes2();
+        for (std::size_t g = 0; g < 3; ++g) {
+          blk.quads2.emplace_back(gq2[g]);
+          blk.set_mid_nodes.emplace_back(set_mid[g]);
+        }
+        blk.mid_edge_x = ho->edge_x();
+        blk.mid_face_x = ho->face_x();
+        blk.centre_x = ho->centre_x();
+      }
       sink.nodes(k + 1, hi);
       sink.hexes(blk);
       clock(t_write);
     }
   }
-  r.n_nodes = n * (L + 1);
+  r.n_nodes = layout.n_nodes();  // with the second-order nodes
   r.n_hexes = m * L;
   if (c.worst_hex >= 0) c.worst_layer = c.worst_hex / m;
   const LayerHexQuality lq = lacc.finish();
@@ -575,6 +674,21 @@ SweepResult Sweeper::run(HexLayerSink& sink, QualityReport* quality, const Quali
   s.times.check = t_check;
   s.times.write = t_write;
   if (c.n_inverted > 0) throw_inverted(c, r.n_hexes);
+  if (ho) {
+    r.high_order = ho->report();
+    if (r.high_order.straightened_hexes > 0)
+      r.notes.push_back(
+          fmt::format("{}: {} hexes folded at a Gauss point with their curved mid nodes and were "
+                      "kept straight",
+                      hex_element_name(s.spec.element), r.high_order.straightened_hexes));
+    if (r.high_order.nonpositive_hexes > 0)
+      throw NoValidResultError(
+          fmt::format(
+              "{} second-order hexes have det J <= 0 at a Gauss point (the first: hex {}); nothing was "
+              "written",
+              r.high_order.nonpositive_hexes, first_nonpositive),
+          first_nonpositive);
+  }
   sink.end();
   clock(t_write);
   s.times.write = t_write;

@@ -43,7 +43,7 @@ endif()
 if(TARGET rigidsweep_cli)
   foreach(t IN ITEMS stream stream_memory)
     add_executable(test_sweep_${t} ${CMAKE_CURRENT_SOURCE_DIR}/stream/${t}_test.cpp)
-    target_link_libraries(test_sweep_${t} PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt
+    target_link_libraries(test_sweep_${t} PRIVATE rigidsweep rigidsweep_config rigidsweep_util fmt::fmt nlohmann_json::nlohmann_json
                                                   GTest::gtest_main)
     target_compile_definitions(test_sweep_${t} PRIVATE RIGIDSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                        RIGIDSWEEP_CLI="$<TARGET_FILE:rigidsweep_cli>")

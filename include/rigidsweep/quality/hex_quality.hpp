@@ -84,6 +84,9 @@ public:
   HexQualityStream& operator=(HexQualityStream&&) noexcept;
   /// Adds the next hex (ids 0, 1, ... in call order) by its corners; returns its metrics.
   ElementMetrics add(std::span<const Vec3, 8> p, Index layer = -1);
+  /// A second-order mesh (nodes_per_hex 20 or 27): the next hex's curved Jacobian (ids in call
+  /// order, as add()'s), for QualityReport::curved.
+  void add_curved(const CurvedJacobian& j, int nodes_per_hex);
   QualityReport finish();
 
 private:

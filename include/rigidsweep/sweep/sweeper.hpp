@@ -133,9 +133,12 @@ public:
   /// those run() makes, and so is the result (with an empty `mesh`); `quality`, if given, gets
   /// hex_quality_report() of the mesh. An inverted hex stops the output at once (sink.end() is not
   /// called: a writer then leaves no file) and, once the rest is checked, throws as run() does.
-  /// Linear hexes only; the hexes are always checked (check_hexes only says whether their scaled
-  /// Jacobians go to the sink as the cell field "scaled_jacobian").
-  /// \throw InvalidInputError for a second-order element; as run(); whatever the sink throws
+  /// Second-order elements (hex20, hex27) get their mid nodes layer by layer, numbered and placed
+  /// as run() places them, with the Gauss-point check (`quality->curved` too); an element still
+  /// folded at a Gauss point stops the output as an inverted hex does, and throws what the CLI
+  /// says of it in memory. The hexes are always checked (check_hexes only says whether their
+  /// scaled Jacobians go to the sink as the cell field "scaled_jacobian").
+  /// \throw as run(); NoValidResultError for a folded second-order element; whatever the sink throws
   SweepResult run(HexLayerSink& sink, QualityReport* quality = nullptr,
                   const QualityOptions& quality_options = {});
 

@@ -1,12 +1,15 @@
 // The streamed sweep (issue 18, docs/SWEEP.md "Streaming") against the in-memory one: the same file
-// bytes (binary MSH 4.1 and VTU appended), the same result and quality report, and nothing written
-// when a hex is inverted mid-stream or the output cannot stream.
+// bytes (binary MSH 4.1, VTU appended, Exodus II), linear and second-order (hex20, hex27), the same
+// result, quality report and JSON report but for the times, and nothing written when a hex is
+// inverted mid-stream or the output cannot stream.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <rigidsweep/config/sweep_spec.hpp>
 #include <rigidsweep/error.hpp>
 #include <rigidsweep/io/hex_stream_writer.hpp>
@@ -96,27 +99,79 @@ void expect_same_quality(const QualityReport& a, const QualityReport& b) {
     EXPECT_EQ(a.layers[i].mean_scaled_jacobian, b.layers[i].mean_scaled_jacobian);
     EXPECT_EQ(a.layers[i].worst, b.layers[i].worst);
   }
+  // Second order: the curved Jacobian at the Gauss points.
+  EXPECT_EQ(a.curved.nodes_per_hex, b.curved.nodes_per_hex);
+  if (a.curved.nodes_per_hex == 8) return;  // nothing measured (NaN)
+  EXPECT_EQ(a.curved.ratio.count, b.curved.ratio.count);
+  EXPECT_EQ(a.curved.ratio.min, b.curved.ratio.min);
+  EXPECT_EQ(a.curved.ratio.mean, b.curved.ratio.mean);
+  EXPECT_EQ(a.curved.ratio.max, b.curved.ratio.max);
+  EXPECT_EQ(a.curved.ratio.argmin, b.curved.ratio.argmin);
+  EXPECT_EQ(a.curved.ratio.argmax, b.curved.ratio.argmax);
+  EXPECT_EQ(a.curved.n_nonpositive, b.curved.n_nonpositive);
+  EXPECT_EQ(a.curved.nonpositive, b.curved.nonpositive);
+}
+
+void expect_same_high_order(const HighOrderReport& a, const HighOrderReport& b) {
+  EXPECT_EQ(a.element, b.element);
+  EXPECT_EQ(a.mid_edge_nodes, b.mid_edge_nodes);
+  EXPECT_EQ(a.curved_edges, b.curved_edges);
+  EXPECT_EQ(a.curved_faces, b.curved_faces);
+  EXPECT_EQ(a.straightened_hexes, b.straightened_hexes);
+  EXPECT_EQ(a.nonpositive_hexes, b.nonpositive_hexes);
+  EXPECT_EQ(a.min_jacobian_ratio, b.min_jacobian_ratio);
+}
+
+/// Drops what two runs of one sweep do not share: the times.
+void drop_times(nlohmann::json& j) {
+  if (j.is_array())
+    for (auto& v : j) drop_times(v);
+  if (!j.is_object()) return;
+  for (auto it = j.begin(); it != j.end();) {
+    const std::string key = it.key();
+    if (key == "times" || key == "seconds" || key.ends_with("_seconds")) {
+      it = j.erase(it);
+    } else {
+      drop_times(*it);
+      ++it;
+    }
+  }
+}
+
+/// The CLI's --report of a sweep, times left out.
+std::string report_without_times(const SweepSpec& spec, const SweepResult& r, const QualityReport& q) {
+  SweepReportContext context;
+  context.quality = &q;
+  nlohmann::json j = nlohmann::json::parse(sweep_report_json(spec, r, context));
+  drop_times(j);
+  return j.dump(1);
 }
 
 struct Case {
   std::string spec;
   Index layers;
   std::optional<LayersMethod> method;
+  HexElement element = HexElement::hex8;
 };
 
 std::string label(const Case& c) {
-  return fmt::format("{} with {} layers ({})", c.spec, c.layers,
-                     c.method ? std::string(to_string(*c.method)) : std::string("spec's method"));
+  return fmt::format("{} with {} layers ({}), {}", c.spec, c.layers,
+                     c.method ? std::string(to_string(*c.method)) : std::string("spec's method"),
+                     hex_element_name(c.element));
 }
 
-// Streams `c` to both formats and compares with the in-memory sweep written by write_hex_mesh().
-void check_case(const Case& c) {
+// Streams `c` to every streamed format and compares with the in-memory sweep written by
+// write_hex_mesh(); `in_memory` gets the in-memory result.
+void check_case(const Case& c, SweepResult* in_memory = nullptr) {
   SCOPED_TRACE(label(c));
   const fs::path dir = scratch_dir();
-  const SweepSpec spec = example(c.spec, c.layers, c.method);
+  SweepSpec spec = example(c.spec, c.layers, c.method);
+  spec.element = c.element;
   const SweepResult mem = sweep(spec);
   const QualityReport mem_q = hex_quality_report(mem.mesh);
-  for (const char* ext : {".msh", ".vtu"}) {
+  std::vector<std::string> exts{".msh", ".vtu"};
+  if (has_exodus_support()) exts.push_back(".exo");
+  for (const std::string& ext : exts) {
     SCOPED_TRACE(ext);
     const fs::path pm = dir / (std::string("mem") + ext), ps = dir / (std::string("str") + ext);
     write_hex_mesh(pm, mem.mesh, options_for(pm));
@@ -147,10 +202,13 @@ void check_case(const Case& c) {
     EXPECT_EQ(r.ceiling.min_hex_sj, mem.ceiling.min_hex_sj);
     expect_same_check(r.hexes, mem.hexes);
     expect_same_quality(q, mem_q);
+    expect_same_high_order(r.high_order, mem.high_order);
+    EXPECT_EQ(report_without_times(spec, r, q), report_without_times(spec, mem, mem_q));
     fs::remove(pm);
     fs::remove(ps);
   }
   fs::remove_all(dir);
+  if (in_memory) *in_memory = mem;
 }
 
 TEST(Stream, SameBytesAsInMemoryOverTheExamples) {
@@ -166,6 +224,33 @@ TEST(Stream, SameBytesAsInMemoryForEveryLayersMethod) {
        {LayersMethod::automatic, LayersMethod::linear, LayersMethod::affine_blend, LayersMethod::deform})
     check_case({"sweep_twist180", 6, m});
   check_case({"sweep_deep_star", 0, std::nullopt});
+}
+
+TEST(Stream, SecondOrderSameBytesAsInMemoryOverTheExamples) {
+  // The mid nodes' numbering repeats layer by layer only from layer 1 on, and layer 1 is the first
+  // to take its bottom plane from the layer below: 1, 2 and 9 layers cover each start and end.
+  for (HexElement e : {HexElement::hex20, HexElement::hex27})
+    for (const char* spec :
+         {"sweep_circle_to_square", "sweep_revolve", "sweep_guide", "sweep_ring_to_square"})
+      for (Index layers : {1, 2, 9}) {
+        SweepResult mem;
+        check_case({spec, layers, std::nullopt, e}, &mem);
+        EXPECT_EQ(mem.mesh.nodes_per_hex, hex_element_nodes(e));  // the case is second order
+      }
+}
+
+TEST(Stream, SecondOrderStraightenedAsInMemory) {
+  // A revolve of 270° in one layer: the mid nodes on the arcs fold 250 of the 256 hexes at a Gauss
+  // point, which go back to straight edges (their side faces and centres with them), as in memory.
+  for (HexElement e : {HexElement::hex20, HexElement::hex27}) {
+    SweepResult mem;
+    check_case({"sweep_revolve", 1, std::nullopt, e}, &mem);
+    EXPECT_GT(mem.high_order.straightened_hexes, 0u) << "the case straightens nothing";
+    EXPECT_LT(mem.high_order.straightened_hexes, static_cast<std::size_t>(mem.mesh.n_hexes()));
+    EXPECT_TRUE(std::any_of(mem.notes.begin(), mem.notes.end(), [](const std::string& n) {
+      return n.find("kept straight") != std::string::npos;
+    }));
+  }
 }
 
 TEST(Stream, TheStreamedFileReadsBackAsTheMesh) {
@@ -280,13 +365,6 @@ TEST(Stream, WhatCannotStreamIsRefusedBeforeAnythingIsWritten) {
   EXPECT_THROW(HexStreamWriter(dir / "a.vtu", zipped), InvalidInputError);
   EXPECT_TRUE(hex_stream_refusal(dir / "a.msh", options_for(dir / "a.msh")).empty());
   EXPECT_TRUE(hex_stream_refusal(dir / "a.vtu", options_for(dir / "a.vtu")).empty());
-  // Second-order hexes need the whole mesh for their mid nodes.
-  SweepSpec spec = example("sweep_circle_to_square", 3);
-  spec.element = HexElement::hex20;
-  {
-    HexStreamWriter w(dir / "o2.msh", options_for(dir / "o2.msh"));
-    EXPECT_THROW(Sweeper(spec).run(w), InvalidInputError);
-  }
   EXPECT_TRUE(fs::is_empty(dir));
   fs::remove_all(dir);
 }
