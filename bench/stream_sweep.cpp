@@ -2,7 +2,9 @@
 // grid projected onto a larger square and extruded over L layers, written to binary MSH 4.1, with
 // the time, the peak memory (getrusage) and the resident memory as the layers go by. One mode per
 // process, since a process's peak memory only grows; bench/stream_sweep.sh runs both side by side.
-//   bench_stream_sweep stream|memory NX NY LAYERS OUT_DIR
+// ELEMENT (hex8 by default, or hex20 / hex27) makes second-order hexes, their mid nodes placed and
+// checked at the Gauss points layer by layer when streamed, over the whole mesh in memory.
+//   bench_stream_sweep stream|memory NX NY LAYERS OUT_DIR [ELEMENT]
 #include <fmt/format.h>
 
 #include <chrono>
@@ -13,6 +15,7 @@
 #include <rigidsweep/io/mesh_io.hpp>
 #include <rigidsweep/mesh/generators.hpp>
 #include <rigidsweep/quality/hex_quality.hpp>
+#include <rigidsweep/sweep/high_order.hpp>
 #include <rigidsweep/sweep/sweeper.hpp>
 #include <string>
 
@@ -50,8 +53,8 @@ struct Watch final : HexLayerSink {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 6) {
-    fmt::print(stderr, "usage: bench_stream_sweep stream|memory NX NY LAYERS OUT_DIR\n");
+  if (argc != 6 && argc != 7) {
+    fmt::print(stderr, "usage: bench_stream_sweep stream|memory NX NY LAYERS OUT_DIR [hex8|hex20|hex27]\n");
     return 1;
   }
   const std::string mode = argv[1];
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
   spec.path.length = 5.0;
   spec.path.layers = layers;
   spec.layers_method = LayersMethod::linear;
+  spec.element = argc == 7 ? parse_hex_element(argv[6]) : HexElement::hex8;
   MeshWriteOptions o;
   o.binary = true;
   const auto t0 = std::chrono::steady_clock::now();
@@ -88,10 +92,12 @@ int main(int argc, char** argv) {
   const auto bytes = std::filesystem::file_size(out);
   std::filesystem::remove(out);
   fmt::print(
-      "{:<6} {:>7} quads x {:>5} layers = {:>10} hexes: wall {:7.1f} s (project {:.1f}, layers {:.1f}, hexes "
+      "{:<6} {} {:>7} quads x {:>5} layers = {:>10} hexes, {:>10} nodes: wall {:7.1f} s (project {:.1f}, "
+      "layers {:.1f}, hexes "
       "{:.1f}, check {:.1f}, write {:.1f}), file {:.2f} GiB, peak {:.0f} MiB (after the projection {:.0f}), "
       "min SJ {:.4f}\n",
-      mode, nx * ny, layers, r.n_hexes, wall, r.times.projection, r.times.layers, r.times.assembly,
-      r.times.check, write, static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0), util::peak_rss_mib(),
-      before, q.scaled_jacobian.min);
+      mode, hex_element_name(spec.element), nx * ny, layers, r.n_hexes, r.n_nodes, wall, r.times.projection,
+      r.times.layers, r.times.assembly, r.times.check, write,
+      static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0), util::peak_rss_mib(), before,
+      q.scaled_jacobian.min);
 }

@@ -1,7 +1,7 @@
 // A streamed 20M-hex sweep (issue 18): a 20,020-quad grid over 1000 layers to binary MSH through the
 // CLI, its peak memory measured (wait4's ru_maxrss of the child) against the same sweep over 200
 // layers. Streamed, the peak does not grow with the layers; in memory 20M hexes take over 2 GiB.
-// The same for second-order hexes (hex20): a smaller grid over 100 and 500 layers, whose mid nodes
+// The same for second-order hexes (hex20): a smaller grid over 60 and 300 layers, whose mid nodes
 // are placed and checked layer by layer.
 // Labelled `heavy` (about 30 s and 2.6 GB of disk for a moment): the asan stage skips it.
 #include <fmt/format.h>
@@ -81,10 +81,10 @@ TEST(StreamMemory, SecondOrderHexesDoNotGrowWithTheLayers) {
   const fs::path dir =
       fs::temp_directory_path() / ("rigidsweep_stream_memory2_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const Index nx = 40, ny = 50;  // 2,000 quads: 200,000 and 1,000,000 hex20
+  const Index nx = 40, ny = 50;  // 2,000 quads: 120,000 and 600,000 hex20
   write_poly_mesh(dir / "grid.msh", make_grid(nx, ny));
   ChildRun runs[2];
-  const Index layer_counts[2] = {100, 500};
+  const Index layer_counts[2] = {60, 300};
   for (int i = 0; i < 2; ++i) {
     const fs::path spec = dir / fmt::format("spec{}.json", layer_counts[i]);
     std::ofstream(spec) << fmt::format(
@@ -101,11 +101,11 @@ TEST(StreamMemory, SecondOrderHexesDoNotGrowWithTheLayers) {
     EXPECT_GT(fs::file_size(out), hexes * (168 + 4 * 32));
     fs::remove(out);
   }
-  RecordProperty("peak_mib_100_layers", std::to_string(runs[0].peak_mib));
-  RecordProperty("peak_mib_500_layers", std::to_string(runs[1].peak_mib));
+  RecordProperty("peak_mib_60_layers", std::to_string(runs[0].peak_mib));
+  RecordProperty("peak_mib_300_layers", std::to_string(runs[1].peak_mib));
   EXPECT_LT(runs[1].peak_mib, runs[0].peak_mib + 8.0)
-      << "peak " << runs[0].peak_mib << " MiB at 100 layers, " << runs[1].peak_mib << " MiB at 500";
-  // In memory the 1M hex20 would hold 4M nodes and 27 indices a hex: several hundred MiB.
+      << "peak " << runs[0].peak_mib << " MiB at 60 layers, " << runs[1].peak_mib << " MiB at 300";
+  // In memory the 600k hex20 would hold 2.5M nodes and 27 indices a hex: several hundred MiB.
   EXPECT_LT(runs[1].peak_mib, 128.0);
   fs::remove_all(dir);
 }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <rigidsweep/config/sweep_spec.hpp>
 #include <rigidsweep/error.hpp>
@@ -160,7 +161,24 @@ std::string label(const Case& c) {
                      hex_element_name(c.element));
 }
 
-// Streams `c` to every streamed format and compares with the in-memory sweep written by
+/// Hands one streamed mesh on to several sinks (one sweep, every format).
+struct Tee final : HexLayerSink {
+  std::vector<HexLayerSink*> to;
+  void begin(const HexStreamLayout& l) override {
+    for (HexLayerSink* s : to) s->begin(l);
+  }
+  void nodes(Index k, std::span<const Vec3> x) override {
+    for (HexLayerSink* s : to) s->nodes(k, x);
+  }
+  void hexes(const HexLayerBlock& b) override {
+    for (HexLayerSink* s : to) s->hexes(b);
+  }
+  void end() override {
+    for (HexLayerSink* s : to) s->end();
+  }
+};
+
+// Streams `c` once to every streamed format and compares with the in-memory sweep written by
 // write_hex_mesh(); `in_memory` gets the in-memory result.
 void check_case(const Case& c, SweepResult* in_memory = nullptr) {
   SCOPED_TRACE(label(c));
@@ -171,42 +189,48 @@ void check_case(const Case& c, SweepResult* in_memory = nullptr) {
   const QualityReport mem_q = hex_quality_report(mem.mesh);
   std::vector<std::string> exts{".msh", ".vtu"};
   if (has_exodus_support()) exts.push_back(".exo");
+  QualityReport q;
+  SweepResult r;
+  {
+    std::vector<std::unique_ptr<HexStreamWriter>> writers;
+    Tee tee;
+    for (const std::string& ext : exts) {
+      const fs::path ps = dir / ("str" + ext);
+      writers.push_back(std::make_unique<HexStreamWriter>(ps, options_for(ps)));
+      tee.to.push_back(writers.back().get());
+    }
+    r = Sweeper(spec).run(tee, &q);
+    for (std::size_t i = 0; i < exts.size(); ++i)
+      EXPECT_EQ(writers[i]->size(), fs::file_size(dir / ("str" + exts[i]))) << exts[i];
+  }
   for (const std::string& ext : exts) {
     SCOPED_TRACE(ext);
-    const fs::path pm = dir / (std::string("mem") + ext), ps = dir / (std::string("str") + ext);
+    const fs::path pm = dir / ("mem" + ext), ps = dir / ("str" + ext);
     write_hex_mesh(pm, mem.mesh, options_for(pm));
-    Sweeper s(spec);
-    QualityReport q;
-    SweepResult r;
-    {
-      HexStreamWriter w(ps, options_for(ps));
-      r = s.run(w, &q);
-      EXPECT_EQ(w.size(), fs::file_size(ps));
-    }
     const std::string a = slurp(pm), b = slurp(ps);
     EXPECT_GT(a.size(), 1000u);
     EXPECT_TRUE(a == b) << "the streamed file differs (" << b.size() << " bytes against " << a.size() << ")";
-    EXPECT_TRUE(r.streamed);
-    EXPECT_EQ(r.mesh.n_hexes(), 0);  // nothing of the mesh held
-    EXPECT_EQ(r.n_hexes, mem.mesh.n_hexes());
-    EXPECT_EQ(r.n_nodes, mem.mesh.n_nodes());
-    EXPECT_EQ(r.layers_method, mem.layers_method);
-    EXPECT_EQ(r.layers_tried, mem.layers_tried);
-    ASSERT_EQ(r.layers.size(), mem.layers.size());
-    for (std::size_t k = 0; k < r.layers.size(); ++k) {
-      EXPECT_EQ(r.layers[k].stage.inverted_before, mem.layers[k].stage.inverted_before);
-      EXPECT_EQ(r.layers[k].stage.min_quality, mem.layers[k].stage.min_quality);
-      EXPECT_EQ(r.layers[k].stage.untangled, mem.layers[k].stage.untangled);
-    }
-    EXPECT_EQ(r.notes, mem.notes);
-    EXPECT_EQ(r.ceiling.min_hex_sj, mem.ceiling.min_hex_sj);
-    expect_same_check(r.hexes, mem.hexes);
-    expect_same_quality(q, mem_q);
-    expect_same_high_order(r.high_order, mem.high_order);
-    EXPECT_EQ(report_without_times(spec, r, q), report_without_times(spec, mem, mem_q));
     fs::remove(pm);
     fs::remove(ps);
   }
+  EXPECT_TRUE(r.streamed);
+  EXPECT_EQ(r.mesh.n_hexes(), 0);  // nothing of the mesh held
+  EXPECT_EQ(r.n_hexes, mem.mesh.n_hexes());
+  EXPECT_EQ(r.n_nodes, mem.mesh.n_nodes());
+  EXPECT_EQ(r.layers_method, mem.layers_method);
+  EXPECT_EQ(r.layers_tried, mem.layers_tried);
+  ASSERT_EQ(r.layers.size(), mem.layers.size());
+  for (std::size_t k = 0; k < r.layers.size(); ++k) {
+    EXPECT_EQ(r.layers[k].stage.inverted_before, mem.layers[k].stage.inverted_before);
+    EXPECT_EQ(r.layers[k].stage.min_quality, mem.layers[k].stage.min_quality);
+    EXPECT_EQ(r.layers[k].stage.untangled, mem.layers[k].stage.untangled);
+  }
+  EXPECT_EQ(r.notes, mem.notes);
+  EXPECT_EQ(r.ceiling.min_hex_sj, mem.ceiling.min_hex_sj);
+  expect_same_check(r.hexes, mem.hexes);
+  expect_same_quality(q, mem_q);
+  expect_same_high_order(r.high_order, mem.high_order);
+  EXPECT_EQ(report_without_times(spec, r, q), report_without_times(spec, mem, mem_q));
   fs::remove_all(dir);
   if (in_memory) *in_memory = mem;
 }
