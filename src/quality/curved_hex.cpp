@@ -77,25 +77,43 @@ Vec3 shape_gradient(std::size_t i, int n, const std::array<double, 3>& xi) {
   return g;
 }
 
-}  // namespace
+/// The shape gradients at the 27 Gauss points (x outermost, then y, z), per node: the same values
+/// whether made once or at every call, and the check runs on every hex of a mesh.
+using GaussGradients = std::array<std::array<Vec3, 27>, 27>;
 
-CurvedJacobian hex2_gauss_jacobian(std::span<const Vec3> p) noexcept {
-  const int n = static_cast<int>(p.size());
+GaussGradients gauss_gradients(int n) {
   const double g = std::sqrt(0.6);
   const std::array<double, 3> pts{-g, 0.0, g};
-  CurvedJacobian r;
-  r.min_det = std::numeric_limits<double>::infinity();
-  r.max_det = -std::numeric_limits<double>::infinity();
+  GaussGradients t{};
+  std::size_t q = 0;
   for (double x : pts)
     for (double y : pts)
       for (double z : pts) {
-        Eigen::Matrix3d j = Eigen::Matrix3d::Zero();
-        for (std::size_t i = 0; i < p.size(); ++i) j += p[i] * shape_gradient(i, n, {x, y, z}).transpose();
-        const double d = j.determinant();
-        r.min_det = std::min(r.min_det, d);
-        r.max_det = std::max(r.max_det, d);
-        if (!(d > 0.0)) ++r.n_nonpositive;
+        for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i)
+          t[q][i] = shape_gradient(i, n, {x, y, z});
+        ++q;
       }
+  return t;
+}
+
+const GaussGradients kGauss20 = gauss_gradients(20);
+const GaussGradients kGauss27 = gauss_gradients(27);
+
+}  // namespace
+
+CurvedJacobian hex2_gauss_jacobian(std::span<const Vec3> p) noexcept {
+  const GaussGradients& t = p.size() == 27 ? kGauss27 : kGauss20;
+  CurvedJacobian r;
+  r.min_det = std::numeric_limits<double>::infinity();
+  r.max_det = -std::numeric_limits<double>::infinity();
+  for (std::size_t q = 0; q < 27; ++q) {
+    Eigen::Matrix3d j = Eigen::Matrix3d::Zero();
+    for (std::size_t i = 0; i < p.size(); ++i) j += p[i] * t[q][i].transpose();
+    const double d = j.determinant();
+    r.min_det = std::min(r.min_det, d);
+    r.max_det = std::max(r.max_det, d);
+    if (!(d > 0.0)) ++r.n_nonpositive;
+  }
   return r;
 }
 
