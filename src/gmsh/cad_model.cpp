@@ -6,11 +6,13 @@
 #include <gmsh.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <map>
 #include <rigidsweep/error.hpp>
+#include <rigidsweep/io/step_structure.hpp>
 #include <set>
 #include <vector>
 
@@ -41,7 +43,156 @@ Vec3 GmshClock::curve_point(int c, double t) {
   return Vec3(x[0], x[1], x[2]);
 }
 
-void import_model(const CadSweepSpec& spec, GmshClock& clock) {
+namespace {
+
+void import_shapes(const CadSweepSpec& spec, GmshClock& clock, bool labels) {
+  gmsh::model::add("rigidsweep_cad");
+  gmsh::vectorpair shapes;
+  CapturedStdout captured;
+  try {
+    clock.time([&] {
+      gmsh::option::setNumber("Geometry.OCCImportLabels", labels ? 1 : 0);
+      gmsh::model::occ::importShapes(spec.file, shapes, /*highestDimOnly=*/true);
+      gmsh::model::occ::synchronize();
+    });
+  } catch (const std::string& e) {
+    const std::string said = captured.error_line();
+    throw InvalidInputError(fmt::format("{}: the CAD kernel cannot read it: {}{}", spec.file, e,
+                                        said.empty() ? "" : " (" + said + ")"));
+  }
+}
+
+Vec3 point_of(int tag) {
+  std::vector<double> x;
+  gmsh::model::getValue(0, tag, {}, x);
+  return Vec3(x[0], x[1], x[2]);
+}
+
+}  // namespace
+
+std::optional<std::map<int, std::string>> names_by_structure(const StepStructure& structure,
+                                                             const std::vector<std::pair<int, int>>& volumes,
+                                                             std::string& why) {
+  const std::vector<StepSolid>& solids = structure.solids;
+  if (solids.size() != volumes.size()) {
+    why = fmt::format("the file's product structure has {} solids, Gmsh read {} volumes", solids.size(),
+                      volumes.size());
+    return std::nullopt;
+  }
+  double xmin, ymin, zmin, xmax, ymax, zmax;
+  gmsh::model::getBoundingBox(-1, -1, xmin, ymin, zmin, xmax, ymax, zmax);
+  const double size = std::sqrt((xmax - xmin) * (xmax - xmin) + (ymax - ymin) * (ymax - ymin) +
+                                (zmax - zmin) * (zmax - zmin));
+  const double tol = std::max(1e-7 * size, 1e-12);
+  // Gmsh's labels name a volume by the labelled shape whose bounding box it has: two volumes with
+  // one box would be named by Gmsh's search order, which this does not reproduce.
+  {
+    const double box_tol = 1e-5 * size;
+    std::vector<std::array<double, 6>> boxes(volumes.size());
+    std::vector<std::size_t> order(volumes.size());
+    for (std::size_t i = 0; i < volumes.size(); ++i) {
+      auto& b = boxes[i];
+      gmsh::model::getBoundingBox(3, volumes[i].second, b[0], b[1], b[2], b[3], b[4], b[5]);
+      order[i] = i;
+    }
+    auto sum = [&](std::size_t i) {
+      double t = 0.0;
+      for (double v : boxes[i]) t += v;
+      return t;
+    };
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return sum(a) < sum(b); });
+    for (std::size_t a = 0; a < order.size(); ++a)
+      for (std::size_t b = a + 1; b < order.size() && sum(order[b]) - sum(order[a]) <= 6 * box_tol; ++b) {
+        bool same = true;
+        for (int k = 0; k < 6 && same; ++k)
+          same = std::abs(boxes[order[a]][k] - boxes[order[b]][k]) <= box_tol;
+        if (same) {
+          why = fmt::format("volumes {} and {} have the same bounding box", volumes[order[a]].second,
+                            volumes[order[b]].second);
+          return std::nullopt;
+        }
+      }
+  }
+  auto centroid = [](const std::vector<Vec3>& p) {
+    Vec3 c = Vec3::Zero();
+    for (const Vec3& x : p) c += x;
+    return Vec3(c / static_cast<double>(p.size()));
+  };
+  std::vector<Vec3> solid_centre(solids.size());
+  std::vector<std::size_t> by_x(solids.size());
+  for (std::size_t i = 0; i < solids.size(); ++i) {
+    if (solids[i].vertices.empty()) {
+      why = fmt::format("solid #{} has no vertices", solids[i].entity);
+      return std::nullopt;
+    }
+    solid_centre[i] = centroid(solids[i].vertices);
+    by_x[i] = i;
+  }
+  std::sort(by_x.begin(), by_x.end(),
+            [&](std::size_t a, std::size_t b) { return solid_centre[a][0] < solid_centre[b][0]; });
+  // Every vertex of the solid within tol of exactly one of the volume's, one to one.
+  auto same_vertices = [&](const std::vector<Vec3>& mine, std::vector<Vec3> theirs) {
+    if (mine.size() != theirs.size()) return false;
+    std::sort(theirs.begin(), theirs.end(), [](const Vec3& a, const Vec3& b) { return a[0] < b[0]; });
+    std::vector<bool> taken(theirs.size(), false);
+    for (const Vec3& p : mine) {
+      auto lo = std::lower_bound(theirs.begin(), theirs.end(), p[0] - tol,
+                                 [](const Vec3& a, double x) { return a[0] < x; });
+      std::size_t hit = theirs.size(), hits = 0;
+      for (auto it = lo; it != theirs.end() && (*it)[0] <= p[0] + tol; ++it)
+        if ((*it - p).lpNorm<Eigen::Infinity>() <= tol) {
+          hit = static_cast<std::size_t>(it - theirs.begin());
+          ++hits;
+        }
+      if (hits != 1 || taken[hit]) return false;
+      taken[hit] = true;
+    }
+    return true;
+  };
+  std::map<int, std::string> names;
+  std::vector<int> volume_of(solids.size(), 0);
+  for (const auto& [dim, v] : volumes) {
+    gmsh::vectorpair pts, faces;
+    gmsh::model::getBoundary({{3, v}}, pts, false, false, true);
+    gmsh::model::getBoundary({{3, v}}, faces, false, false, false);
+    std::set<int> point_tags, face_tags;
+    for (const auto& [d, t] : pts)
+      if (d == 0) point_tags.insert(std::abs(t));
+    for (const auto& [d, t] : faces) face_tags.insert(std::abs(t));
+    std::vector<Vec3> xs;
+    xs.reserve(point_tags.size());
+    for (int t : point_tags) xs.push_back(point_of(t));
+    if (xs.empty()) {
+      why = fmt::format("volume {} has no points", v);
+      return std::nullopt;
+    }
+    const Vec3 c = centroid(xs);
+    auto lo = std::lower_bound(by_x.begin(), by_x.end(), c[0] - tol,
+                               [&](std::size_t i, double x) { return solid_centre[i][0] < x; });
+    std::size_t found = solids.size(), count = 0;
+    for (auto it = lo; it != by_x.end() && solid_centre[*it][0] <= c[0] + tol; ++it) {
+      const StepSolid& s = solids[*it];
+      if ((solid_centre[*it] - c).lpNorm<Eigen::Infinity>() > tol || s.faces != face_tags.size()) continue;
+      if (!same_vertices(s.vertices, xs)) continue;
+      found = *it;
+      ++count;
+    }
+    if (count != 1) {
+      why = count == 0 ? fmt::format("volume {} matches no solid of the file", v)
+                       : fmt::format("volume {} matches {} solids of the file", v, count);
+      return std::nullopt;
+    }
+    if (volume_of[found] != 0) {
+      why = fmt::format("volumes {} and {} both match solid #{}", volume_of[found], v, solids[found].entity);
+      return std::nullopt;
+    }
+    volume_of[found] = v;
+    names[v] = solids[found].name;
+  }
+  return names;
+}
+
+ImportNotes import_model(const CadSweepSpec& spec, GmshClock& clock, NamesRead how) {
   const fs::path path(spec.file);
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(fmt::format("cannot open '{}': no such file", spec.file));
@@ -50,24 +201,44 @@ void import_model(const CadSweepSpec& spec, GmshClock& clock) {
   if (ext != ".step" && ext != ".stp" && ext != ".iges" && ext != ".igs" && ext != ".brep")
     throw InvalidInputError(fmt::format(
         "{}: unknown CAD file type '{}': the CAD sweep reads .step .stp .iges .igs .brep", spec.file, ext));
-  gmsh::model::add("rigidsweep_cad");
-  gmsh::vectorpair shapes;
-  {
-    CapturedStdout captured;
+  ImportNotes notes;
+  // A STEP file's names come from its product structure, read by the project (linear), with
+  // Gmsh's labels off: Gmsh 4.8 reads labels in time that grows as the square of the solids.
+  std::optional<StepStructure> structure;
+  const bool step = ext == ".step" || ext == ".stp";
+  if (spec.read_names && step && how == NamesRead::automatic) {
     try {
-      clock.time([&] {
-        gmsh::option::setNumber("Geometry.OCCImportLabels", spec.read_names ? 1 : 0);
-        gmsh::model::occ::importShapes(spec.file, shapes, /*highestDimOnly=*/true);
-        gmsh::model::occ::synchronize();
-      });
-    } catch (const std::string& e) {
-      const std::string said = captured.error_line();
-      throw InvalidInputError(fmt::format("{}: the CAD kernel cannot read it: {}{}", spec.file, e,
-                                          said.empty() ? "" : " (" + said + ")"));
+      structure = read_step_structure(spec.file);
+      if (!structure->unsupported.empty()) {
+        notes.why_labels = structure->unsupported;
+        structure.reset();
+      }
+    } catch (const InvalidInputError& e) {
+      notes.why_labels = e.what();  // Gmsh decides whether the file can be read at all
+    } catch (const IoError& e) {
+      notes.why_labels = e.what();
     }
   }
+  import_shapes(spec, clock, spec.read_names && !structure);
   gmsh::vectorpair volumes;
   gmsh::model::getEntities(volumes, 3);
+  if (spec.read_names) notes.names = ImportNotes::Names::labels;
+  if (structure) {
+    std::string why;
+    std::optional<std::map<int, std::string>> found;
+    clock.time([&] { found = names_by_structure(*structure, volumes, why); });
+    if (found) {
+      for (const auto& [v, n] : *found)
+        if (!n.empty()) gmsh::model::setEntityName(3, v, n);
+      notes.names = ImportNotes::Names::product_structure;
+    } else {
+      // Not certain: the labelled read, slow but Gmsh's own names.
+      notes.why_labels = why;
+      gmsh::model::remove();
+      import_shapes(spec, clock, true);
+      gmsh::model::getEntities(volumes, 3);
+    }
+  }
   if (volumes.empty()) {
     gmsh::vectorpair any;
     gmsh::model::getEntities(any);
@@ -78,7 +249,7 @@ void import_model(const CadSweepSpec& spec, GmshClock& clock) {
                           "CAD sweep meshes volumes",
                           spec.file, any.size()));
   }
-  if (volumes.size() < 2) return;
+  if (volumes.size() < 2) return notes;
   // A STEP assembly keeps each solid's own faces: fragment makes touching volumes share them. Only
   // volumes whose boxes touch can share anything, so each cluster is fragmented on its own (one
   // fragment of everything grew faster than the volume count; docs/CAD_SWEEP.md, "Reading the
@@ -127,6 +298,7 @@ void import_model(const CadSweepSpec& spec, GmshClock& clock) {
   }
   for (const auto& [v, n] : names)
     if (!n.empty()) gmsh::model::setEntityName(3, v, n);
+  return notes;
 }
 
 std::vector<std::vector<std::size_t>> touching_clusters(const std::vector<Box3>& boxes, double tol) {
