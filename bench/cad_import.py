@@ -2,7 +2,7 @@
 """Where the CAD import's time goes on an assembly of many separate volumes (docs/BENCHMARKS.md,
 "CAD import of an assembly").
 
-    /usr/bin/python3 bench/cad_import.py [N ...]        # default 100 200 500 1000 pins
+    /usr/bin/python3 bench/cad_import.py [--build DIR] [--before DIR] [N ...]   # default 100 200 500 1000 pins
 
 For each N, makes a grid of N separate pins (examples/cad/make_cad_examples.py --grid, r 0.3,
 height 1, pitch 1) and times with Debian's python3-gmsh (OpenCASCADE kernel), each in a fresh
@@ -10,8 +10,11 @@ model: importShapes with Geometry.OCCImportLabels = 0 (no names read: where the 
 time goes; the sweep needs the names, so this is a measurement only); importShapes as the library
 calls it; one fragment of all the volumes (what import_model() did); the fragment per
 bounding-box cluster (what it does now: boxes, sweep and prune, one fragment per
-cluster of two or more; here every pin is its own cluster, so no fragment is called); writing the fragmented model as BREP; importing that BREP. Prints one markdown
-row per N, each figure the least of two runs.
+cluster of two or more; here every pin is its own cluster, so no fragment is called); writing the fragmented model as BREP; importing that BREP. With
+--build DIR (a build folder: DIR/bin/rigidsweep), also the whole `rigidsweep sweep FILE --dry-run`
+process (import with the names, classification, nothing meshed) with that build and, with
+--before DIR, with a second build (the one before a change), run alternately. Prints one
+markdown row per N, each figure the least of two runs.
 """
 import os
 import subprocess
@@ -102,12 +105,31 @@ def measure(step, n, work):
     return t_nolab, t_imp, t_frag, t_cl, t_wb, t_rb
 
 
+def dry_run(build, step, *extra):
+    t = time.perf_counter()
+    subprocess.run([os.path.join(build, "bin", "rigidsweep"), "sweep", step, "--dry-run", "-q", *extra],
+                   check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+
 def main(argv):
-    ns = [int(a) for a in argv[1:]] or [100, 200, 500, 1000]
+    args = argv[1:]
+    builds = {}
+    for flag in ("--build", "--before"):
+        if flag in args:
+            i = args.index(flag)
+            builds[flag] = args[i + 1]
+            del args[i:i + 2]
+    ns = [int(a) for a in args] or [100, 200, 500, 1000]
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
-    print("| pins | importShapes s | importShapes, no labels s | one fragment s | clustered: cluster + fragments s | write BREP s | import BREP s |")
-    print("|---|---|---|---|---|---|---|")
+    cli_cols = ""
+    if "--before" in builds:
+        cli_cols += " dry-run, names, before s |"
+    if "--build" in builds:
+        cli_cols += " dry-run, names s | dry-run, --no-cad-names s |"
+    print("| pins | importShapes s | importShapes, no labels s | one fragment s | clustered: cluster + fragments s | write BREP s | import BREP s |" + cli_cols)
+    print("|---|---|---|---|---|---|---|" + "---|" * cli_cols.count("|"))
     with tempfile.TemporaryDirectory() as work:
         for n in ns:
             nx, ny = grid_of(n)
@@ -116,7 +138,19 @@ def main(argv):
             step = os.path.join(work, f"pin_grid_{nx}x{ny}.step")
             # The least of two runs: the machine is shared.
             t_nolab, t_imp, t_frag, t_cl, t_wb, t_rb = map(min, zip(*(measure(step, n, work) for _ in range(2))))
-            print(f"| {n} | {t_imp:.2f} | {t_nolab:.2f} | {t_frag:.2f} | {t_cl:.2f} | {t_wb:.2f} | {t_rb:.2f} |", flush=True)
+            row = f"| {n} | {t_imp:.2f} | {t_nolab:.2f} | {t_frag:.2f} | {t_cl:.2f} | {t_wb:.2f} | {t_rb:.2f} |"
+            runs = []
+            for _ in range(2):
+                r = []
+                if "--before" in builds:
+                    r.append(dry_run(builds["--before"], step))
+                if "--build" in builds:
+                    r.append(dry_run(builds["--build"], step))
+                    r.append(dry_run(builds["--build"], step, "--no-cad-names"))
+                runs.append(r)
+            for t in map(min, zip(*runs)):
+                row += f" {t:.2f} |"
+            print(row, flush=True)
     gmsh.finalize()
 
 
