@@ -65,8 +65,8 @@ void add_cad_flags(CLI::App& sub, CadFlags& f) {
   sub.add_flag("--no-optimize", f.no_optimize, "Skip every shape optimisation")->group(group);
   sub.add_flag("--no-slide", f.no_slide, "Keep the end faces' boundary nodes in place")->group(group);
   sub.add_flag("--no-cad-names", f.no_names,
-               "Name the volumes volume_<tag> instead of reading the file's names: a large STEP assembly "
-               "reads many times faster (Gmsh's label read grows as the square of the solids)")
+               "Name the volumes volume_<tag> instead of reading the file's names (a STEP file's names are "
+               "read from its product structure, about linear in the solids; IGES names from Gmsh's labels)")
       ->group(group);
   const auto out_group = "Output";
   sub.add_option("--order", f.order, "Element order: 1 (hex8) or 2 (hex20 unless --element says hex27)")

@@ -548,9 +548,9 @@ void add_sweep_command(CLI::App& app) {
          "slide along the target outline (\"shape\": {\"slide_boundary\": false})")
       ->group(group);
   sub->add_flag("--no-cad-names", args->no_cad_names,
-                "CAD sweep: name the volumes volume_<tag> instead of reading the file's names; a large STEP "
-                "assembly reads many times faster (Gmsh's label read grows as the square of the solids; the "
-                "spec's \"geometry\": {\"names\": false})")
+                "CAD sweep: name the volumes volume_<tag> instead of reading the file's names (a STEP file's "
+                "names come from its product structure, read by rigidsweep in about linear time; the spec's "
+                "\"geometry\": {\"names\": false})")
       ->group(group);
   const auto out_group = "Output";
   sub->add_option("--order", args->order,

@@ -128,10 +128,11 @@ struct CadSweepSpec {
   /// hex8, or second order hex20 / hex27 with the mid nodes of boundary edges and faces on the CAD
   /// curves and surfaces (JSON "order" / "element"; docs/CAD_SWEEP.md "Second-order hexes").
   HexElement element = HexElement::hex8;
-  /// Read the volumes' names (STEP / IGES labels). Off: every volume is named volume_<tag>, and a
-  /// STEP assembly of N solids reads in about linear time instead of N² (Gmsh 4.8 looks each
-  /// sub-shape's colour up among all the labels; docs/CAD_SWEEP.md, "Names"). Tags, roles and the
-  /// mesh do not change. JSON "geometry": {"names": false}.
+  /// Read the volumes' names: a STEP file's from its product structure (io/step_structure.hpp,
+  /// matched to the volumes by their vertices; Gmsh's labels, whose read grows as N², only when
+  /// that is not certain), an IGES file's from Gmsh's labels (docs/CAD_SWEEP.md, "Names without
+  /// Gmsh's labels"). Off: every volume is named volume_<tag>; tags, roles and the mesh do not
+  /// change. JSON "geometry": {"names": false}.
   bool read_names = true;
 };
 
