@@ -3,7 +3,7 @@
 #    ${PROJECT_BINARY_DIR}/fuzz, run by scripts/fuzz.
 #  - tests on: fuzz_replay_<target>, the same entry points without libFuzzer, and one ctest test per
 #    target that replays the committed seed corpus and every reproducer in fuzz/regressions/<target>.
-set(RIGIDSWEEP_FUZZ_TARGETS obj off msh vtk vtu handles sweep_spec deform)
+set(RIGIDSWEEP_FUZZ_TARGETS obj off msh vtk vtu handles sweep_spec deform step)
 
 function(rigidsweep_fuzz_entry target src)
   target_sources(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${src})

@@ -121,6 +121,7 @@ private:
   std::unordered_map<std::int64_t, Val> parsed_;
   std::vector<std::int64_t> pds_, nauos_, sdrs_, cdsrs_, rrs_;
   std::string refused_;
+  mutable int depth_ = 0;
 
   // ---- the text ----
   [[noreturn]] void fail(std::int64_t line, const std::string& what) const {
@@ -363,6 +364,13 @@ private:
 
   // A parenthesised, comma-separated list starting at p ('(').
   std::vector<Val> list(std::size_t& p, std::int64_t& line) const {
+    // Parameters nest a few levels (a list of lists of numbers); far deeper is not STEP.
+    struct Depth {
+      int& d;
+      explicit Depth(int& x) : d(x) { ++d; }
+      ~Depth() { --d; }
+    } guard(depth_);
+    if (depth_ > 32) fail(line, "lists nested more than 32 deep");
     std::vector<Val> items;
     ++p;
     p = skip(p, line);
