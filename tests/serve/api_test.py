@@ -45,8 +45,10 @@ class Server:
         req = urllib.request.Request(self.url + path, data=data, method=method, headers=headers or {})
         if data is not None:
             req.add_header("Content-Type", "application/json")
+        # A safety net only: ctest's TIMEOUT guards against hangs, and an untangling settle under
+        # the address sanitizer on a loaded machine has taken over 60 s.
         try:
-            with urllib.request.urlopen(req, timeout=60) as r:
+            with urllib.request.urlopen(req, timeout=600) as r:
                 return r.status, json.loads(r.read() or b"null")
         except urllib.error.HTTPError as e:
             text = e.read()

@@ -61,7 +61,7 @@ class Server:
         self.url = line.split(": ", 1)[1].strip().rstrip("/")
 
     def get(self, path):
-        with urllib.request.urlopen(self.url + path, timeout=60) as r:
+        with urllib.request.urlopen(self.url + path, timeout=600) as r:  # ctest's TIMEOUT guards hangs
             return r.status, json.loads(r.read())
 
     def stop(self):

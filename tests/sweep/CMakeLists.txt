@@ -19,7 +19,8 @@ if(TARGET rigidsweep_cli)
       add_test(NAME sweep.quality.${c}
         COMMAND ${RIGIDSWEEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/quality_cases_test.py
                 --cli $<TARGET_FILE:rigidsweep_cli> --examples ${PROJECT_SOURCE_DIR}/examples/quality ${c})
-      set_tests_properties(sweep.quality.${c} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
+      # disk_star takes 2 min under the address sanitizer on a quiet machine: room for a loaded one.
+      set_tests_properties(sweep.quality.${c} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS cli)
     endforeach()
   else()
     message(WARNING "quality_cases_test.py --list failed (${rc}); its tests are not registered")

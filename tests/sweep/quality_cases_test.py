@@ -220,7 +220,7 @@ class Run:
         binary = ["--binary"] if ext == "msh" else []
         p = subprocess.run([ctx.cli, "sweep", f"{name}.json", "-o", self.vtu, "--report", self.rep, "-q", *binary,
                             *flags],
-                           cwd=ctx.tmp, capture_output=True, text=True, timeout=300)
+                           cwd=ctx.tmp, capture_output=True, text=True, timeout=900)
         self.rc, self.err = p.returncode, p.stderr.strip()
         self.ok = self.rc == 0 and os.path.exists(self.vtu) and os.path.exists(self.rep)
         self.flags = " ".join(flags) or "(defaults)"
@@ -494,7 +494,7 @@ def run_impossible_case(ctx, name, f):
     os.makedirs(os.path.join(ctx.tmp, "out"))
     run = Run(ctx, name, "")
     run2 = subprocess.run([ctx.cli, "sweep", f"{name}.json", "-o", "out/o.vtu", "--report", "out/o.rep.json", "-q"],
-                          cwd=ctx.tmp, capture_output=True, text=True, timeout=300)
+                          cwd=ctx.tmp, capture_output=True, text=True, timeout=900)
     if gmsh_missing(run):
         print("SKIP: the CLI has no outline meshing (Gmsh)")
         return SKIP
