@@ -1685,20 +1685,21 @@ void CadSweepSession::check_sweepable() const {
                                           impl_->cls.topology.file, c.volume, c.name, c.reason));
 }
 
-CadSweepResult CadSweepSession::sweep_group(std::size_t group) {
+const std::vector<std::size_t>& CadSweepSession::group_volumes(std::size_t group) const {
   if (group >= impl_->groups.size())
     throw InvalidInputError(
         fmt::format("{}: no group {} (the model has {})", impl_->spec.file, group, impl_->groups.size()));
-  return guarded(
-      [&] { return sweep_one_group(impl_->spec, impl_->cls, impl_->groups[group].volumes, impl_->clock); });
+  return impl_->groups[group].volumes;
+}
+
+CadSweepResult CadSweepSession::sweep_group(std::size_t group) {
+  const std::vector<std::size_t>& vols = group_volumes(group);
+  return guarded([&] { return sweep_one_group(impl_->spec, impl_->cls, vols, impl_->clock); });
 }
 
 CadGroupSurface CadSweepSession::sweep_group_surfaces(std::size_t group) {
-  if (group >= impl_->groups.size())
-    throw InvalidInputError(
-        fmt::format("{}: no group {} (the model has {})", impl_->spec.file, group, impl_->groups.size()));
-  return guarded(
-      [&] { return group_surfaces(impl_->spec, impl_->cls, impl_->groups[group].volumes, impl_->clock); });
+  const std::vector<std::size_t>& vols = group_volumes(group);
+  return guarded([&] { return group_surfaces(impl_->spec, impl_->cls, vols, impl_->clock); });
 }
 
 const CadSweepSpec& CadSweepSession::spec() const {

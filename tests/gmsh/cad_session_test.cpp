@@ -110,6 +110,9 @@ TEST(CadSession, AGroupsSurfaceStageThenItsVolumesInAnyOrderIsTheGroupsSweep) {
   spec.file = example("stacked");
   CadSweepSession session(spec);
   ASSERT_EQ(session.groups().size(), 1u);
+  // A group the model does not have is refused by both, before any work.
+  EXPECT_THROW(session.sweep_group(1), InvalidInputError);
+  EXPECT_THROW(session.sweep_group_surfaces(1), InvalidInputError);
   const CadSweepResult whole = session.sweep_group(0);
   CadGroupSurface surface = session.sweep_group_surfaces(0);
   ASSERT_EQ(surface.volumes.size(), 3u);

@@ -110,6 +110,8 @@ private:
   struct Impl;
   template <class F>
   auto guarded(F&& f) const;
+  /// The group's volumes. \throw InvalidInputError for a group the model does not have
+  const std::vector<std::size_t>& group_volumes(std::size_t group) const;
   std::unique_ptr<Impl> impl_;
 };
 
