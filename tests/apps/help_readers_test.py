@@ -7,7 +7,9 @@
 For each case the extensions named in `--help` for the input are compared with the extensions the
 subcommand really reads: one small mesh is written by rigidsweep itself in every format it writes
 (.obj .off .msh .vtk .vtu planar; .msh .vtk .vtu .pvtu .inp .exo hex; .svg), and each file is given to the
-subcommand. An extension listed but refused, or read but not listed, fails the case.
+subcommand. An extension listed but refused, or read but not listed, fails the case. sweep_output
+does the same for what `sweep --help` lists for -o against what `sweep -o` writes (.exo may be
+missing from a build without Exodus), and checks that -o X.pvtu writes X.pvtu and one piece X_0.vtu.
 """
 import argparse
 import os
@@ -17,7 +19,7 @@ import subprocess
 import sys
 import tempfile
 
-CASES = ["deform_input", "quality_hex_input", "quality_planar_input"]
+CASES = ["deform_input", "quality_hex_input", "quality_planar_input", "sweep_output"]
 SKIP = 77
 HANDLES = '{"handles": [{"name": "all", "region": {"box": [-1e9, -1e9, 1e9, 1e9]}}]}'
 
@@ -86,6 +88,22 @@ def compare(name, help_set, files, cli, sub, tmp, kind=None):
     print(f"{name}: --help {sorted(help_set)} == read {sorted(read_set)}")
 
 
+def sweep_output(cli, examples, hexes, tmp):
+    help_set = listed(cli, "sweep", r"-o,--output FILE Hex mesh \(([^)]*)\)")
+    written = set(hexes)
+    spec = os.path.join(examples, "sweep_circle_to_square.json")
+    for ext in (".obj", ".off", ".svg"):
+        if run(cli, ["sweep", spec, "-o", os.path.join(tmp, "refused" + ext), "-q"], tmp).returncode == 0:
+            written.add(ext)
+    if help_set - {".exo"} != written - {".exo"} or not written <= help_set:
+        raise AssertionError(f"sweep --help lists {sorted(help_set)} for -o, sweep writes {sorted(written)}")
+    pieces = sorted(f for f in os.listdir(tmp) if f.startswith("hex_") and f.endswith(".vtu"))
+    master = open(hexes[".pvtu"]).read()
+    if pieces != ["hex_0.vtu"] or 'Source="hex_0.vtu"' not in master:
+        raise AssertionError(f"-o hex.pvtu wrote pieces {pieces}; the master names {master.count('<Piece')} pieces")
+    print(f"sweep_output: --help {sorted(help_set)}, written {sorted(written)}, .pvtu: master and {pieces}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cli", required=True)
@@ -107,6 +125,8 @@ def main():
             hex_files = {**hexes, ".obj": planar[".obj"], ".off": planar[".off"], ".svg": svg}
             compare(a.case, listed(a.cli, "quality", r"Hex mesh \(([^)]*)\)"), hex_files, a.cli, "quality", tmp,
                     "hex")
+        elif a.case == "sweep_output":
+            sweep_output(a.cli, a.examples, hexes, tmp)
         elif a.case == "quality_planar_input":
             compare(a.case, listed(a.cli, "quality", r"planar tri/quad mesh \(([^)]*)\)"), every, a.cli,
                     "quality", tmp, "planar")
