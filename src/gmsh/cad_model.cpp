@@ -192,6 +192,21 @@ std::optional<std::map<int, std::string>> names_by_structure(const StepStructure
   return names;
 }
 
+std::string names_note(const ImportNotes& notes) {
+  switch (notes.names) {
+    case ImportNotes::Names::product_structure:
+      return "volume names: from the STEP file's product structure";
+    case ImportNotes::Names::labels:
+      return notes.why_labels.empty()
+                 ? std::string("volume names: from Gmsh's labels")
+                 : fmt::format("volume names: from Gmsh's labels, not the product structure: {}",
+                               notes.why_labels);
+    case ImportNotes::Names::none:
+      break;
+  }
+  return "volume names: not read (names off): every volume is volume_<tag>";
+}
+
 ImportNotes import_model(const CadSweepSpec& spec, GmshClock& clock, NamesRead how) {
   const fs::path path(spec.file);
   std::error_code ec;

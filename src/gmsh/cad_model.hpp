@@ -58,6 +58,9 @@ struct ImportNotes {
 /// volumes' names). \throw IoError, InvalidInputError
 ImportNotes import_model(const CadSweepSpec& spec, GmshClock& clock, NamesRead how = NamesRead::automatic);
 
+/// The report's note on where the volumes' names came from (docs/CAD_SWEEP.md, "The report").
+std::string names_note(const ImportNotes& notes);
+
 /// The names of `volumes` (the current model's, read without labels) from a STEP file's solids,
 /// matched by their vertices and face counts (within 1e-7 of the model's size). nullopt, with the
 /// reason in `why`, unless every volume matches exactly one solid and every solid one volume, and

@@ -1404,7 +1404,7 @@ CadClassification classify_in_session(const CadSweepSpec& spec, GmshClock& clock
   check_cad_spec(spec);
   CadClassification cls;
   util::Stopwatch w;
-  gmsh_detail::import_model(spec, clock);
+  cls.notes.push_back(gmsh_detail::names_note(gmsh_detail::import_model(spec, clock)));
   cls.topology = gmsh_detail::read_topology(spec.file, clock);
   cls.import_seconds = w.seconds();
   w.restart();
@@ -1542,6 +1542,7 @@ void add_times(CadSweepTimes& t, const CadSweepTimes& g) {
 CadSweepResult concatenate_cad_results(std::vector<CadSweepResult>&& parts, const CadClassification& cls) {
   CadSweepResult out;
   out.classification = cls;
+  out.notes = cls.notes;  // the import's first
   out.times.import = cls.import_seconds;
   out.times.classify = cls.classify_seconds;
   out.times.total = cls.import_seconds + cls.classify_seconds;

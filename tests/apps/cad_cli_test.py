@@ -256,6 +256,29 @@ def no_cad_names(ctx):
     return 0
 
 
+@case
+def names_note(ctx):
+    """The report's notes say where the volumes' names came from: the STEP file's product structure,
+    or Gmsh's labels with the reason (a layer assignment the reader does not follow); the summary
+    prints the same note."""
+    if not have_gmsh_module(ctx):
+        return SKIP
+    _, r = sweep_example(ctx, "rod_in_tube")
+    check(r["notes"][:1] == ["volume names: from the STEP file's product structure"], f"notes {r['notes']}")
+    check([v["name"] for v in r["volumes"]] == ["rod", "tube"], f"names {[v['name'] for v in r['volumes']]}")
+    text = open(ctx.cad("rod_in_tube")).read()
+    end = "ENDSEC;\nEND-ISO-10303-21;"
+    check(end in text, "rod_in_tube.step does not end as expected")
+    ctx.write("layered.step", text.replace(end, "#900 = PRESENTATION_LAYER_ASSIGNMENT('layer','',(#37));\n" + end))
+    rc, out, err = ctx.run("sweep", "layered.step", "-o", "layered.msh", "--report", "layered.json")
+    check(rc == 0, f"layered: exit {rc}: {err}")
+    notes = json.load(open(ctx.path("layered.json")))["notes"]
+    check(notes and notes[0].startswith("volume names: from Gmsh's labels, not the product structure: ")
+          and "PRESENTATION_LAYER_ASSIGNMENT" in notes[0], f"layered: notes {notes}")
+    check(f"note          {notes[0]}" in out, f"the summary lacks the note: {out}")
+    return 0
+
+
 # ---- bad input ----------------------------------------------------------------------------------
 def expect_failure(ctx, args, code, *messages):
     """Runs into the empty folder out/; checks the exit code, that stderr names each message part

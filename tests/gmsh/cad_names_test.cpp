@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <rigidsweep/sweep/cad_session.hpp>
 #include <rigidsweep/sweep/cad_sweep.hpp>
 #include <set>
 #include <sstream>
@@ -195,6 +196,35 @@ TEST(CadNames, NoNamesReadsNone) {
   ASSERT_EQ(t.volumes.size(), 2u);
   EXPECT_EQ(t.volumes[0].name, "volume_1");
   EXPECT_EQ(t.volumes[1].name, "volume_2");
+}
+
+// The classification says which path named the volumes (and why the labels), and the sweep's
+// notes start with it: the product structure, the fallback with its reason, or no names.
+TEST(CadNames, TheReportSaysWhereTheNamesCameFrom) {
+  CadSweepSpec spec;
+  spec.file = (examples / "rod_in_tube.step").string();
+  CadClassification fast = classify_cad(spec);
+  ASSERT_EQ(fast.notes.size(), 1u);
+  EXPECT_EQ(fast.notes[0], "volume names: from the STEP file's product structure");
+  fast.notes.push_back("a second note");
+  EXPECT_EQ(concatenate_cad_results({}, fast).notes, fast.notes);
+
+  std::string layered = slurp(examples / "rod_in_tube.step");
+  replace(layered, "ENDSEC;\nEND-ISO-10303-21;",
+          "#900 = PRESENTATION_LAYER_ASSIGNMENT('layer','',(#37));\nENDSEC;\nEND-ISO-10303-21;");
+  spec.file = scratch("rod_layered_note.step").string();
+  std::ofstream(spec.file, std::ios::binary) << layered;
+  const CadClassification slow = classify_cad(spec);
+  ASSERT_EQ(slow.notes.size(), 1u);
+  EXPECT_EQ(slow.notes[0].rfind("volume names: from Gmsh's labels, not the product structure: ", 0), 0u)
+      << slow.notes[0];
+  EXPECT_NE(slow.notes[0].find("PRESENTATION_LAYER_ASSIGNMENT"), std::string::npos) << slow.notes[0];
+
+  spec.file = (examples / "rod_in_tube.step").string();
+  spec.read_names = false;
+  const CadClassification none = classify_cad(spec);
+  ASSERT_EQ(none.notes.size(), 1u);
+  EXPECT_NE(none.notes[0].find("not read"), std::string::npos) << none.notes[0];
 }
 #endif
 

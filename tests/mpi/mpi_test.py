@@ -16,7 +16,8 @@ gathered mesh's part at its global ids; report_pieces_equal_gather: the report m
 pieces is --gather's; fail_write_one_rank: a piece only rank 1 cannot rename leaves nothing
 anywhere (exit 3). fail_<case>: a volume that cannot be swept, or a group that fails while it is
 swept on a rank other than 0: the exit code and the message are serial's, printed once (by rank 0),
-and nothing is written. An exit code of 77 is a skip (no mpirun).
+and nothing is written. names_note_np2: rank 0's report says where the names came from, as
+serial's does. An exit code of 77 is a skip (no mpirun).
 """
 import argparse
 import json
@@ -169,6 +170,30 @@ def same_no_cad_names_np2(ctx):
     check(a == b, "-np 2 --no-cad-names file differs from serial's")
     names = [v["name"] for v in json.load(open(os.path.join(ctx.tmp, "m.json")))["mpi"]["volumes"]]
     check(names == [f"volume_{v}" for v in range(1, 13)], f"volume names {names}")
+
+
+@case
+def names_note_np2(ctx):
+    """Rank 0's report has the serial sweep's notes on where the names came from: the product
+    structure (rod_in_tube, --gather), Gmsh's labels and why (a copy with a layer assignment, in
+    pieces)."""
+    step = os.path.join(ctx.examples, "cad", "rod_in_tube.step")
+    text = open(step).read()
+    end = "ENDSEC;\nEND-ISO-10303-21;"
+    check(end in text, "rod_in_tube.step does not end as expected")
+    layered = os.path.join(ctx.tmp, "layered.step")
+    with open(layered, "w") as f:
+        f.write(text.replace(end, "#900 = PRESENTATION_LAYER_ASSIGNMENT('layer','',(#37));\n" + end))
+    for src, out, extra, want in ((step, "g.msh", ["--gather"], "volume names: from the STEP file's product structure"),
+                                  (layered, "p.pvtu", [], "volume names: from Gmsh's labels, not the product structure: ")):
+        s = subprocess.run([ctx.cli, "sweep", src, "-o", os.path.join(ctx.tmp, "s.msh"), "--report",
+                            os.path.join(ctx.tmp, "s.json"), "-q"], capture_output=True, text=True, timeout=120)
+        check(s.returncode == 0, s.stderr)
+        serial = json.load(open(os.path.join(ctx.tmp, "s.json")))["notes"]
+        p = mpirun(["sweep", src, "-o", out, "--report", "m.json", "-q"] + extra, 2, ctx)
+        check(p.returncode == 0, f"{out}: exit {p.returncode}: {p.stderr[-800:]}")
+        notes = json.load(open(os.path.join(ctx.tmp, "m.json")))["notes"]
+        check(notes[:1] == serial[:1] and notes[0].startswith(want), f"{out}: notes {notes}, serial's {serial}")
 
 
 @case

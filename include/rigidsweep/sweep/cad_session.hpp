@@ -118,7 +118,8 @@ private:
 /// The groups' results joined in the given order (sweep_cad() gives them in group order): nodes
 /// (for hex20 / hex27 every part's corner nodes first, then the mid nodes), hexes, layers,
 /// blocks (named by the classification), groups, node sets, cell fields, per-volume reports (in
-/// the classification's order, worst hexes renumbered), times (summed) and notes.
+/// the classification's order, worst hexes renumbered), times (summed) and notes (the
+/// classification's first, then the parts').
 /// \throw InvalidInputError if the parts mix kinds of hexahedra or cell fields
 CadSweepResult concatenate_cad_results(std::vector<CadSweepResult>&& parts, const CadClassification& cls);
 

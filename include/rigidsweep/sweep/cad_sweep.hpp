@@ -22,6 +22,9 @@ struct CadClassification {
   double size = 0.0;                    ///< the element size used (given or automatic)
   double import_seconds = 0.0;          ///< import, and making the volumes conformal
   double classify_seconds = 0.0;
+  /// From reading the file: where the volumes' names came from (the product structure, Gmsh's
+  /// labels and why, or none); sweep_cad() puts them first in its result's notes.
+  std::vector<std::string> notes;
 };
 
 struct CadVolumeReport {
