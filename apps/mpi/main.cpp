@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <climits>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -35,6 +36,10 @@
 #include <rigidsweep/sweep/cad_session.hpp>
 #include <string>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "../cad_cli.hpp"
 #include "../cli_common.hpp"
@@ -222,6 +227,8 @@ private:
 };
 
 struct Args {
+  std::string threads_from =
+      std::getenv("OMP_NUM_THREADS") != nullptr ? "OMP_NUM_THREADS" : "OpenMP's default";
   std::string input;
   std::string output;
   std::string report;
@@ -249,12 +256,22 @@ std::string digest(const CadClassification& cls, const std::vector<CadSweepGroup
   return d;
 }
 
+/// This rank's OpenMP thread count (1 without OpenMP).
+int openmp_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
 /// Per rank, the figures the report merges.
 struct RankFigures {
   double import = 0.0, classify = 0.0, sweep = 0.0, groups = 0.0, hexes = 0.0, in_gmsh = 0.0;
-  std::vector<double> values() const { return {import, classify, sweep, groups, hexes, in_gmsh}; }
+  double threads = static_cast<double>(openmp_threads());
+  std::vector<double> values() const { return {import, classify, sweep, groups, hexes, in_gmsh, threads}; }
 };
-constexpr std::size_t kFigures = 6;
+constexpr std::size_t kFigures = 7;
 
 struct Merged {
   CadSweepResult result;
@@ -335,7 +352,8 @@ std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m
                   {"import", m.ranks[r][0]},
                   {"classify", m.ranks[r][1]},
                   {"sweep", m.ranks[r][2]},
-                  {"in_gmsh", m.ranks[r][5]}});
+                  {"in_gmsh", m.ranks[r][5]},
+                  {"threads", static_cast<long long>(m.ranks[r][6])}});
   j["mpi"] = {{"ranks", m.ranks.size()},
               {"groups", jg},
               {"volumes", jv},
@@ -346,6 +364,7 @@ std::string report_json(const CadSweepSpec& spec, const Args& a, const Merged& m
                 {"gather", m.gather_seconds},
                 {"write", write_seconds}}},
               {"per_rank", jr},
+              {"threads_from", a.threads_from},
               {"total", m.total_seconds}};
   return j.dump(2) + "\n";
 }
@@ -878,6 +897,19 @@ int run(int argc, char** argv) {
       "\nExample: mpirun -np 4 rigidsweep-mpi sweep assembly.step -o out.msh --gather --report r.json\n"
       "Exit codes as rigidsweep's: 0 ok, 1 invalid input, 2 no valid result, 3 I/O error, 4 internal.");
   Args a;
+  // Given before the subcommand, as rigidsweep's: its callback runs before the subcommand's.
+  app.add_option_function<int>(
+         "--threads",
+         [&a]([[maybe_unused]] const int& n) {
+#ifdef _OPENMP
+           omp_set_num_threads(n);
+           a.threads_from = "--threads";
+#endif
+         },
+         "OpenMP threads of each rank (default: OMP_NUM_THREADS, else OpenMP's default for the rank, "
+         "which under mpirun's binding to cores can be one; the results are the same for any count). "
+         "Give it before the subcommand: rigidsweep-mpi --threads 1 sweep ...")
+      ->check(CLI::Range(1, 4096));
   CLI::App* sub = app.add_subcommand(
       "sweep", "Sweep every volume of a CAD assembly: groups of touching volumes are shared over the ranks");
   sub->add_option("FILE", a.input, "CAD file (.step .stp .iges .igs .brep) or a CAD sweep spec (.json)")

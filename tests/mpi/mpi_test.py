@@ -16,8 +16,9 @@ gathered mesh's part at its global ids; report_pieces_equal_gather: the report m
 pieces is --gather's; fail_write_one_rank: a piece only rank 1 cannot rename leaves nothing
 anywhere (exit 3). fail_<case>: a volume that cannot be swept, or a group that fails while it is
 swept on a rank other than 0: the exit code and the message are serial's, printed once (by rank 0),
-and nothing is written. names_note_np2: rank 0's report says where the names came from, as
-serial's does. An exit code of 77 is a skip (no mpirun).
+and nothing is written. threads_np2: --threads sets each rank's OpenMP count without changing the
+file, and a bad count is refused; names_note_np2: rank 0's report says where the names came from,
+as serial's does. An exit code of 77 is a skip (no mpirun).
 """
 import argparse
 import json
@@ -170,6 +171,38 @@ def same_no_cad_names_np2(ctx):
     check(a == b, "-np 2 --no-cad-names file differs from serial's")
     names = [v["name"] for v in json.load(open(os.path.join(ctx.tmp, "m.json")))["mpi"]["volumes"]]
     check(names == [f"volume_{v}" for v in range(1, 13)], f"volume names {names}")
+
+
+@case
+def threads_np2(ctx):
+    """--threads N (before the subcommand, as rigidsweep's) sets each rank's OpenMP threads: the
+    report's per_rank threads and threads_from say so, and the file is the default's byte for byte;
+    --threads 0 and --threads x are refused by rank 0 alone, exit 1, nothing written."""
+    step = os.path.join(ctx.examples, "cad", "pin_array.step")
+    blobs = {}
+    for tag, pre in (("default", []), ("one", ["--threads", "1"]), ("two", ["--threads", "2"])):
+        p = mpirun(pre + ["sweep", step, "-o", f"{tag}.msh", "--gather", "--report", f"{tag}.json", "-q"], 2, ctx)
+        check(p.returncode == 0, f"{pre}: exit {p.returncode}: {p.stderr[-800:]}")
+        blobs[tag] = open(os.path.join(ctx.tmp, f"{tag}.msh"), "rb").read()
+        j = json.load(open(os.path.join(ctx.tmp, f"{tag}.json")))["mpi"]
+        threads = [r["threads"] for r in j["per_rank"]]
+        if pre:
+            check(j["threads_from"] == "--threads", f"{pre}: threads_from {j['threads_from']!r}")
+            check(threads == [int(pre[1])] * 2, f"{pre}: per-rank threads {threads}")
+        else:
+            check(j["threads_from"] != "--threads" and all(t >= 1 for t in threads), f"default: {j['threads_from']} {threads}")
+    check(blobs["one"] == blobs["default"], "--threads 1 wrote different bytes from the default")
+    check(blobs["two"] == blobs["default"], "--threads 2 wrote different bytes from the default")
+    outdir = os.path.join(ctx.tmp, "out")
+    os.makedirs(outdir)
+    for bad in ("0", "x"):
+        p = mpirun(["--threads", bad, "sweep", step, "-o", os.path.join(outdir, "m.msh"), "--gather"], 2, ctx)
+        ours = [l for l in p.stderr.splitlines() if l.startswith("rigidsweep-mpi: error: ")]
+        check(p.returncode == 1, f"--threads {bad}: exit {p.returncode}: {p.stderr[-500:]}")
+        check(len(ours) == 1 and "--threads" in ours[0] and bad in ours[0], f"--threads {bad}: {ours}")
+        check(os.listdir(outdir) == [], f"--threads {bad}: left {os.listdir(outdir)}")
+    h = mpirun(["--help"], 1, ctx)
+    check(h.returncode == 0 and "--threads" in h.stdout, f"--help: {h.returncode} {h.stdout[:300]}")
 
 
 @case
