@@ -129,9 +129,11 @@ const std::vector<DeformOptionRow>& rows() {
                              "Anderson acceleration of the iterations (monotone safeguard)"),
       integer_row<&O::anderson_depth>("anderson_depth", {}, "anderson_depth",
                                       "Anderson history length, 1..50", 0),
-      choice_row<&O::solver, parse_solver>(
-          "solver", {}, "solver",
-          "How paper and arap are minimised: local-global (Anderson), lbfgs, newton (paper, area model)"),
+      choice_row<&O::solver, parse_solver>("solver", {}, "solver",
+                                           "How paper and arap are minimised: auto (newton for paper with "
+                                           "the area model where the direct form "
+                                           "runs, except from the previous result; else local-global), "
+                                           "local-global (Anderson), lbfgs, newton"),
       integer_row<&O::lbfgs_history>("lbfgs_history", {}, "lbfgs_history", "L-BFGS history length, 1..50", 0),
       integer_row<&O::hessian_every>("hessian_every", {}, "hessian_every",
                                      "newton: refactorise the Hessian every this many iterations", 0),

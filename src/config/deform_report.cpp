@@ -98,6 +98,7 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
   j["area_ratio_min"] = number(r.area_ratio_min);
   j["area_ratio_max"] = number(r.area_ratio_max);
   j["formulation_used"] = r.direct_formulation ? "direct" : "local-global";
+  j["solver_used"] = std::string(to_string(r.solver));
   j["factorizations"] = r.factorizations;
   j["linear_solves"] = r.linear_solves;
   j["times"] = {{"read_seconds", number(c.read_seconds)},

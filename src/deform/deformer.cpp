@@ -134,6 +134,17 @@ struct Deformer::Impl {
     return rest.n_vertices() >= opt.local_global_min_vertices ? Formulation::local_global
                                                               : Formulation::direct;
   }
+  /// The solver that runs. Auto: Newton for the paper energy with the area model where the direct
+  /// form is used (below local_global_min_vertices unless a form is chosen: above, its 2n×2n
+  /// Hessian factor costs more than local/global's extra iterations), unless the solve continues
+  /// the previous result (a drag: from there local/global needs few iterations and no
+  /// factorisation, where Newton refactorises its Hessian). Measured in docs/DEFORM.md, "Solvers".
+  Solver solver() const {
+    if (opt.solver != Solver::automatic) return opt.solver;
+    const bool use_newton =
+        newton_applies() && formulation() == Formulation::direct && opt.initial != InitialGuess::previous;
+    return use_newton ? Solver::newton : Solver::local_global;
+  }
   bool uses_siiv() const { return opt.method == Method::paper || opt.method == Method::siiv; }
   Index min_handles_per_component() const {
     return opt.method == Method::siiv || opt.method == Method::igarashi ? 2 : 1;  // similarity-invariant
@@ -214,7 +225,11 @@ struct Deformer::Impl {
     detail::HermitianAccumulator acc(pattern);
     if (energy->uses_siiv()) ensure_siiv();
     energy->assemble(acc);
-    if (opt.solver != Solver::local_global && energy->iterative())
+    // Kept for Newton and L-BFGS; under auto whenever the direct form runs, since the initial
+    // guess and the elastic model, which also decide, change without a rebuild.
+    const bool keep = opt.solver == Solver::automatic ? formulation() == Formulation::direct
+                                                      : opt.solver != Solver::local_global;
+    if (keep && energy->iterative())
       sys.values.assign(acc.values().begin(), acc.values().end());
     else
       sys.values = CVec();
@@ -334,9 +349,11 @@ struct Deformer::Impl {
       res.iterations = 1;
       res.stop_reason = StopReason::single_solve;
       res.converged = true;
-    } else if (opt.solver == Solver::newton && newton_applies()) {
+    } else if (solver() == Solver::newton && newton_applies()) {
+      res.solver = Solver::newton;
       iterate_newton(z, tc, targets, res);
-    } else if (opt.solver != Solver::local_global) {
+    } else if (solver() != Solver::local_global) {
+      res.solver = Solver::lbfgs;
       iterate_lbfgs(z, tc, targets, res);
     } else {
       iterate(z, tc, targets, res);

@@ -27,8 +27,10 @@ constexpr Names<Reference, 3> reference_names{
 constexpr Names<Formulation, 3> formulation_names{{{Formulation::automatic, "auto"},
                                                    {Formulation::direct, "direct"},
                                                    {Formulation::local_global, "local-global"}}};
-constexpr Names<Solver, 3> solver_names{
-    {{Solver::local_global, "local-global"}, {Solver::lbfgs, "lbfgs"}, {Solver::newton, "newton"}}};
+constexpr Names<Solver, 4> solver_names{{{Solver::automatic, "auto"},
+                                         {Solver::local_global, "local-global"},
+                                         {Solver::lbfgs, "lbfgs"},
+                                         {Solver::newton, "newton"}}};
 constexpr Names<ElasticWeights, 2> weight_names{
     {{ElasticWeights::cotangent, "cotangent"}, {ElasticWeights::uniform, "uniform"}}};
 constexpr Names<ElasticModel, 2> model_names{{{ElasticModel::area, "area"}, {ElasticModel::rigid, "rigid"}}};

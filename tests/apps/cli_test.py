@@ -196,19 +196,24 @@ def threads_same_bits(ctx):
     shutil.copy(ctx.ex("bar_bend90.json"), ctx.path("h.json"))
     env0 = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
     outs = {}
-    for form in ("direct", "local-global"):
+    # Local/global in either form, and Newton (auto's solver here; it converges in about 12).
+    for form, solver, its in (("direct", "local-global", 25), ("local-global", "local-global", 25),
+                              ("direct", "newton", 8)):
         for t in (1, 2):
-            out = f"o_{form}_{t}.vtu"
+            out = f"o_{form}_{solver}_{t}.vtu"
             p = subprocess.run([ctx.cli, "--threads", str(t), "deform", "big.obj", "--handles", "h.json", "-o", out,
-                                "--report", f"{out}.json", "--formulation", form, "-q", "--iterations", "25"],
+                                "--report", f"{out}.json", "--formulation", form, "--solver", solver, "-q",
+                                "--iterations", str(its)],
                                cwd=ctx.tmp, capture_output=True, text=True, env=env0, timeout=300)
             check(p.returncode == 0, f"--threads {t} {form}: exit {p.returncode}: {p.stderr}")
             rep = json.load(open(ctx.path(f"{out}.json")))
             if "OpenMP: no" not in ctx.run("--version")[1]:
                 check(rep["times"]["threads"] == t, f"--threads {t}: the run used {rep['times'].get('threads')}")
-            check(rep["iterations"] == 25, f"{form}: {rep['iterations']} iterations, 25 wanted")
-            outs[(form, t)] = open(ctx.path(out), "rb").read()
-        check(outs[(form, 1)] == outs[(form, 2)], f"{form}: 1 and 2 threads wrote different meshes")
+            check(rep["iterations"] == its and rep["solver_used"] == solver,
+                  f"{form} {solver}: {rep['iterations']} iterations of {rep['solver_used']}, {its} wanted")
+            outs[(form, solver, t)] = open(ctx.path(out), "rb").read()
+        check(outs[(form, solver, 1)] == outs[(form, solver, 2)],
+              f"{form} {solver}: 1 and 2 threads wrote different meshes")
     p = subprocess.run([ctx.cli, "deform", "big.obj", "--handles", "h.json", "-o", "e.obj", "--report", "e.json",
                         "-q", "--iterations", "2"],
                        cwd=ctx.tmp, capture_output=True, text=True, env={**env0, "OMP_NUM_THREADS": "1"}, timeout=300)

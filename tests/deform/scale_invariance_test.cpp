@@ -58,7 +58,10 @@ double representation_error(const Similarity& S, double diag) {
 DeformOptions fixed_iterations(bool anderson = false) {
   // Same number of iterations on both sides: the comparison then measures the arithmetic, not
   // the stopping rule (which is checked separately below).
+  // Local/global's arithmetic: Newton (the default's solver on these bars) would run 30 iterations
+  // past its quadratic convergence into round-off; it is covered by StoppingRuleIsRelative.
   DeformOptions o;
+  o.solver = Solver::local_global;
   o.max_iterations = 30;
   o.move_tolerance = 0.0;
   o.energy_tolerance = 0.0;

@@ -278,6 +278,7 @@ TEST(Deformer, PaperFromTheGuidedStartReachesTheSameMinimiserInBothForms) {
   o.energy_tolerance = 1e-14;
   o.move_tolerance = 1e-11;
   o.max_iterations = 3000;
+  o.solver = Solver::local_global;  // the forms' own iterations (auto runs Newton on the direct one)
   o.formulation = Formulation::direct;
   const DeformResult a = deform(bar, h, o);
   EXPECT_EQ(a.factorizations, 1);  // the guided start uses the method's own factor

@@ -39,6 +39,8 @@ enum class Formulation {
 
 /// How an iterative energy (paper, arap) is minimised (docs/DEFORM.md, "The solve").
 enum class Solver {
+  automatic,     ///< newton for paper with the area model where the direct form is used, unless
+                 ///< continuing the previous result; else local_global (docs/DEFORM.md, "Solvers")
   local_global,  ///< alternate the local fits and the global solve, Anderson-accelerated
   lbfgs,         ///< L-BFGS with the prefactored quadric as its initial Hessian (Liu et al. 2017)
   newton,        ///< Newton with a PSD-projected Hessian, refactorised numerically per iteration
@@ -122,7 +124,7 @@ struct DeformOptions {
   double energy_tolerance = 1e-10;  ///< relative energy decrease per iteration
   bool anderson = true;             ///< Anderson acceleration (local/global only), monotone safeguard
   int anderson_depth = 5;
-  Solver solver = Solver::local_global;
+  Solver solver = Solver::automatic;
   int lbfgs_history = 8;  ///< L-BFGS pairs kept, 1..50 (lbfgs; newton between refactorisations)
   /// newton: refactorise the projected Hessian every this many iterations (≥ 1); in between, its
   /// factor is the initial Hessian of L-BFGS updates. 3 measured fastest on the bend (DEFORM.md).
@@ -153,12 +155,13 @@ struct DeformResult {
   double max_handle_error = 0.0;  ///< absolute, max over handles of |z_k − p_k|
   double area_ratio_min = 1.0;
   double area_ratio_max = 1.0;
-  double setup_seconds = 0.0;         ///< assembly + factorisation (0 when the factor was reused)
-  double solve_seconds = 0.0;         ///< iterations
-  int factorizations = 0;             ///< numeric factorisations this solve needed
-  int linear_solves = 0;              ///< triangular solve pairs (initial guess included)
-  double linear_solve_seconds = 0.0;  ///< time inside them: the floor of an iteration's cost
-  bool direct_formulation = true;     ///< which form ran (complex-Hermitian or local/global)
+  double setup_seconds = 0.0;            ///< assembly + factorisation (0 when the factor was reused)
+  double solve_seconds = 0.0;            ///< iterations
+  int factorizations = 0;                ///< numeric factorisations this solve needed
+  int linear_solves = 0;                 ///< triangular solve pairs (initial guess included)
+  double linear_solve_seconds = 0.0;     ///< time inside them: the floor of an iteration's cost
+  bool direct_formulation = true;        ///< which form ran (complex-Hermitian or local/global)
+  Solver solver = Solver::local_global;  ///< which solver ran (never automatic)
 };
 
 /// \throw InvalidInputError for out-of-range options (ω ≤ 0, negative tolerances, ...)
