@@ -98,7 +98,9 @@ std::string deform_report_json(const DeformResult& r, const DeformOptions& o, co
   j["area_ratio_min"] = number(r.area_ratio_min);
   j["area_ratio_max"] = number(r.area_ratio_max);
   j["formulation_used"] = r.direct_formulation ? "direct" : "local-global";
-  j["solver_used"] = std::string(to_string(r.solver));
+  // A one-solve method (siiv, laplace, ...) has no iteration for a solver to run.
+  j["solver_used"] =
+      r.stop_reason == StopReason::single_solve ? Json(nullptr) : Json(std::string(to_string(r.solver)));
   j["factorizations"] = r.factorizations;
   j["linear_solves"] = r.linear_solves;
   j["times"] = {{"read_seconds", number(c.read_seconds)},

@@ -62,6 +62,15 @@ TEST(DeformReport, HasEveryField) {
   EXPECT_EQ(j["inverted_elements"], nlohmann::json::array({7, 9}));
   EXPECT_DOUBLE_EQ(j["max_handle_error_relative"].get<double>(), 1e-16);
   EXPECT_TRUE(j["times"].contains("solve_seconds"));
+  EXPECT_EQ(j["solver_used"], "local-global");
+}
+
+TEST(DeformReport, SolverUsedIsTheOneThatRanAndNullForOneSolve) {
+  DeformResult r = sample_result();
+  r.solver = Solver::newton;
+  EXPECT_EQ(nlohmann::json::parse(deform_report_json(r, DeformOptions{}, {}))["solver_used"], "newton");
+  r.stop_reason = StopReason::single_solve;
+  EXPECT_TRUE(nlohmann::json::parse(deform_report_json(r, DeformOptions{}, {}))["solver_used"].is_null());
 }
 
 TEST(DeformReport, NonFiniteNumbersBecomeNull) {
