@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <rigidsweep/error.hpp>
@@ -16,7 +17,27 @@
 
 #include "subcommands.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace rigidsweep::cli {
+
+void add_threads_option(CLI::App& app, std::string& source, std::string_view fallback,
+                        const std::string& help) {
+  source = std::getenv("OMP_NUM_THREADS") != nullptr ? "OMP_NUM_THREADS" : std::string(fallback);
+  app.add_option_function<int>(
+         "--threads",
+         [&source]([[maybe_unused]] const int& n) {
+#ifdef _OPENMP
+           omp_set_num_threads(n);
+           source = "--threads";
+#endif
+         },
+         help)
+      ->check(CLI::Range(1, 4096));
+}
+
 namespace {
 
 std::atomic<bool> g_interrupted{false};

@@ -34,6 +34,14 @@ bool interrupt_requested() noexcept;
 /// \throw Interrupted if a signal arrived
 void throw_if_interrupted();
 
+// ---- threads ---------------------------------------------------------------------------------
+
+/// The global `--threads N` of rigidsweep and rigidsweep-mpi (1..4096, given before the
+/// subcommand): sets OpenMP's thread count. `source` says where the count comes from: now
+/// "OMP_NUM_THREADS" when that is set, else `fallback`; "--threads" once the option is parsed.
+void add_threads_option(CLI::App& app, std::string& source, std::string_view fallback,
+                        const std::string& help);
+
 // ---- messages --------------------------------------------------------------------------------
 
 /// "rigidsweep: note: ..." / "rigidsweep: warning: ..." on stderr.

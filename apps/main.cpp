@@ -67,8 +67,7 @@ void passive_openmp_wait(char** argv) {
 }
 
 /// Where the thread count came from, for --version (--threads sets it when it is parsed).
-std::string g_threads_source =
-    std::getenv("OMP_NUM_THREADS") != nullptr ? "OMP_NUM_THREADS" : "all cores: OpenMP's default";
+std::string g_threads_source;
 
 std::string openmp_text() {
 #ifdef _OPENMP
@@ -121,17 +120,10 @@ int main(int argc, char** argv) {
   app.footer(footer);
   // Given before the subcommand; its callback runs before the subcommand's (CLI11 processes the
   // app's options first), and before --version is printed.
-  app.add_option_function<int>(
-         "--threads",
-         []([[maybe_unused]] const int& n) {
-#ifdef _OPENMP
-           omp_set_num_threads(n);
-           g_threads_source = "--threads";
-#endif
-         },
-         "OpenMP threads (default: OMP_NUM_THREADS, else all cores; the results are the same for any "
-         "count). Give it before the subcommand: rigidsweep --threads 1 deform ...")
-      ->check(CLI::Range(1, 4096));
+  rigidsweep::cli::add_threads_option(
+      app, g_threads_source, "all cores: OpenMP's default",
+      "OpenMP threads (default: OMP_NUM_THREADS, else all cores; the results are the same for any "
+      "count). Give it before the subcommand: rigidsweep --threads 1 deform ...");
   app.set_version_flag(
       "--version", [] { return full_version_text(); }, "Print the version and exit");
   app.require_subcommand(1);

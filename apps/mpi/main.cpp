@@ -227,8 +227,7 @@ private:
 };
 
 struct Args {
-  std::string threads_from =
-      std::getenv("OMP_NUM_THREADS") != nullptr ? "OMP_NUM_THREADS" : "OpenMP's default";
+  std::string threads_from;  ///< set by add_threads_option
   std::string input;
   std::string output;
   std::string report;
@@ -898,18 +897,11 @@ int run(int argc, char** argv) {
       "Exit codes as rigidsweep's: 0 ok, 1 invalid input, 2 no valid result, 3 I/O error, 4 internal.");
   Args a;
   // Given before the subcommand, as rigidsweep's: its callback runs before the subcommand's.
-  app.add_option_function<int>(
-         "--threads",
-         [&a]([[maybe_unused]] const int& n) {
-#ifdef _OPENMP
-           omp_set_num_threads(n);
-           a.threads_from = "--threads";
-#endif
-         },
-         "OpenMP threads of each rank (default: OMP_NUM_THREADS, else OpenMP's default for the rank, "
-         "which under mpirun's binding to cores can be one; the results are the same for any count). "
-         "Give it before the subcommand: rigidsweep-mpi --threads 1 sweep ...")
-      ->check(CLI::Range(1, 4096));
+  cli::add_threads_option(
+      app, a.threads_from, "OpenMP's default",
+      "OpenMP threads of each rank (default: OMP_NUM_THREADS, else OpenMP's default for the rank, "
+      "which under mpirun's binding to cores can be one; the results are the same for any count). "
+      "Give it before the subcommand: rigidsweep-mpi --threads 1 sweep ...");
   CLI::App* sub = app.add_subcommand(
       "sweep", "Sweep every volume of a CAD assembly: groups of touching volumes are shared over the ranks");
   sub->add_option("FILE", a.input, "CAD file (.step .stp .iges .igs .brep) or a CAD sweep spec (.json)")
